@@ -1,0 +1,98 @@
+"""The exceptions pedexo raises: one base class, subclasses that carry the bad value."""
+
+from __future__ import annotations
+
+__all__ = [
+    "InvalidInputError",
+    "OutOfRangeError",
+    "PedexoError",
+    "SolverError",
+]
+
+
+class PedexoError(Exception):
+    """Base class of every error pedexo raises on purpose (bad input, failed solve, ...)."""
+
+
+class InvalidInputError(PedexoError, ValueError):
+    """A value that is not of the expected kind (a word where a number belongs, ...).
+
+    Attributes:
+        name: what the value is for (e.g. ``"age"``).
+        value: the offending value.
+    """
+
+    def __init__(self, name: str, value: object, expected: str) -> None:
+        self.name = name
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{name} = {value!r} is invalid: expected {expected}")
+
+
+class OutOfRangeError(PedexoError, ValueError):
+    """A number outside its allowed range.
+
+    Attributes:
+        name: the dimension or parameter (e.g. ``"hip width"``).
+        value: the offending value, in ``unit``.
+        low, high: the allowed closed range, in ``unit`` (either may be ``None``: unbounded).
+        unit: unit of value and range as printed (e.g. ``"m"``).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        value: float,
+        low: float | None,
+        high: float | None,
+        unit: str = "",
+        context: str = "",
+    ) -> None:
+        self.name = name
+        self.value = value
+        self.low = low
+        self.high = high
+        self.unit = unit
+        u = f" {unit}" if unit else ""
+        if low is not None and high is not None:
+            allowed = f"[{low:g}, {high:g}]{u}"
+        elif low is not None:
+            allowed = f">= {low:g}{u}"
+        else:
+            allowed = f"<= {high:g}{u}"
+        where = f" ({context})" if context else ""
+        super().__init__(f"{name} = {value:g}{u} is outside the allowed range {allowed}{where}")
+
+    @staticmethod
+    def check(
+        name: str,
+        value: float,
+        low: float | None,
+        high: float | None,
+        unit: str = "",
+        context: str = "",
+        *,
+        tolerance: float = 1e-9,
+    ) -> float:
+        """Return ``value`` if ``low <= value <= high`` (within ``tolerance``), else raise."""
+        if value != value or (low is not None and value < low - tolerance) or (
+            high is not None and value > high + tolerance
+        ):
+            raise OutOfRangeError(name, value, low, high, unit, context)
+        return value
+
+
+class SolverError(PedexoError, RuntimeError):
+    """A numerical solver (IPOPT, Newton, an integrator) did not reach a solution.
+
+    Attributes:
+        status: the solver's own status string.
+        details: extra lines for the user (largest constraint violations, ...).
+        stats: the solver statistics, when available.
+    """
+
+    def __init__(self, message: str, status: str = "", details: str = "", stats: dict | None = None):
+        self.status = status
+        self.details = details
+        self.stats = stats or {}
+        super().__init__(message)
