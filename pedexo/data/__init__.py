@@ -1,0 +1,1 @@
+"""Packaged data files (normative gait of children, Schwartz et al. 2008)."""
