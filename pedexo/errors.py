@@ -75,8 +75,10 @@ class OutOfRangeError(PedexoError, ValueError):
         tolerance: float = 1e-9,
     ) -> float:
         """Return ``value`` if ``low <= value <= high`` (within ``tolerance``), else raise."""
-        if value != value or (low is not None and value < low - tolerance) or (
-            high is not None and value > high + tolerance
+        if (
+            value != value
+            or (low is not None and value < low - tolerance)
+            or (high is not None and value > high + tolerance)
         ):
             raise OutOfRangeError(name, value, low, high, unit, context)
         return value
@@ -91,7 +93,9 @@ class SolverError(PedexoError, RuntimeError):
         stats: the solver statistics, when available.
     """
 
-    def __init__(self, message: str, status: str = "", details: str = "", stats: dict | None = None):
+    def __init__(
+        self, message: str, status: str = "", details: str = "", stats: dict | None = None
+    ):
         self.status = status
         self.details = details
         self.stats = stats or {}

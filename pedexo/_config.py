@@ -1,0 +1,57 @@
+"""Where pedexo's templates and parameter files live, and cached loading of the YAML files."""
+
+from __future__ import annotations
+
+import functools
+import importlib.resources
+import math
+from pathlib import Path
+from typing import Any
+
+from .errors import InvalidInputError
+
+
+@functools.cache
+def urdf_dir() -> Path:
+    """The folder with ``pedexo.urdf.xacro`` and ``config/*.yaml`` (installed or in the repo)."""
+    installed = Path(str(importlib.resources.files("pedexo.urdf_templates")))
+    if (installed / "pedexo.urdf.xacro").is_file():
+        return installed
+    repo = Path(__file__).resolve().parent.parent / "urdf"  # pragma: no cover - odd installs
+    return repo
+
+
+def xacro_entry_file() -> Path:
+    """Path of the xacro entry file ``pedexo.urdf.xacro``."""
+    return urdf_dir() / "pedexo.urdf.xacro"
+
+
+@functools.cache
+def _load(name: str) -> dict[str, Any]:
+    import yaml
+
+    with open(urdf_dir() / "config" / f"{name}.yaml", encoding="utf-8") as stream:
+        return yaml.safe_load(stream)
+
+
+def child_config() -> dict[str, Any]:
+    """``urdf/config/child.yaml``: Table 1, Winter's segment fractions, hip-width fraction."""
+    return _load("child")
+
+
+def exoskeleton_config() -> dict[str, Any]:
+    """``urdf/config/exoskeleton.yaml``: Tables 3 and 4, actuator data, range of motion."""
+    return _load("exoskeleton")
+
+
+def as_float(name: str, value: object) -> float:
+    """``value`` as a finite float, or an :class:`InvalidInputError` naming ``name``."""
+    if isinstance(value, bool):
+        raise InvalidInputError(name, value, "a number")
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidInputError(name, value, "a number") from None
+    if not math.isfinite(number):
+        raise InvalidInputError(name, value, "a finite number")
+    return number

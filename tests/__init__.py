@@ -1,0 +1,1 @@
+"""pedexo test suite (mirrors the package)."""

@@ -1,0 +1,31 @@
+"""Shared fixtures: children, their URDFs and Pinocchio models (built once per session)."""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+import pedexo
+
+
+@functools.cache
+def urdf_for(age: float, exo: bool = True, snap: bool = True) -> str:
+    child = pedexo.Child.from_age(age)
+    return pedexo.build_urdf(child, pedexo.fit_exoskeleton(child, snap_to_hole=snap), exo=exo)
+
+
+def planar_model(urdf: str):
+    """The URDF under the sagittal planar root (x, z, pitch) of toolchain.md."""
+    import pinocchio as pin
+
+    root = pin.JointModelComposite()
+    root.addJoint(pin.JointModelPX())
+    root.addJoint(pin.JointModelPZ())
+    root.addJoint(pin.JointModelRY())
+    return pin.buildModelFromXML(urdf, root)
+
+
+@pytest.fixture(scope="session")
+def child8() -> pedexo.Child:
+    return pedexo.Child.from_age(8)

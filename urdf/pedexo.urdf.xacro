@@ -1,0 +1,32 @@
+<?xml version="1.0"?>
+<!--
+  pedexo: a child (planar five-link body) wearing the adjustable hip-knee exoskeleton.
+  Entry file: arguments only. SI units (m, kg). Frames: x forward, y left, z up.
+
+    xacro pedexo.urdf.xacro age:=8                         child of Table 1 (ages 6-11)
+    xacro pedexo.urdf.xacro height:=1.30 mass:=29.5        measured child
+    xacro pedexo.urdf.xacro age:=8 hip_width:=0.207 thigh_length:=0.328 exo:=false
+
+  hip_width / thigh_length are the frame settings; left empty they follow the child's own
+  dimensions (the configuration of the paper's Tables 4 and 6). pedexo.fit_exoskeleton()
+  chooses the hole of the thigh tube and checks every range before it renders this file.
+
+  Arguments: age [yr] (used when height is empty), height [m] and mass [kg] of a measured
+  child, child_thigh_length / child_shank_length / child_hip_width [m] measured segment
+  dimensions (else Winter's fractions of the height), hip_width / thigh_length [m] frame
+  settings, exo (true: the child in the exoskeleton, false: the child alone).
+-->
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="pedexo">
+  <xacro:arg name="age" default="8"/>
+  <xacro:arg name="height" default=""/>
+  <xacro:arg name="mass" default=""/>
+  <xacro:arg name="child_thigh_length" default=""/>
+  <xacro:arg name="child_shank_length" default=""/>
+  <xacro:arg name="child_hip_width" default=""/>
+  <xacro:arg name="hip_width" default=""/>
+  <xacro:arg name="thigh_length" default=""/>
+  <xacro:arg name="exo" default="true"/>
+
+  <xacro:include filename="pedexo_macros.xacro"/>
+  <xacro:pedexo_robot/>
+</robot>
