@@ -344,6 +344,51 @@ def test_hessian_is_symmetric_and_matches_finite_differences(case, data, weights
     assert_close(_np(grad(x0)).ravel()[2 * n :], _symmetric_crba(model, d, q) @ w)
 
 
+# -- the real fitted child + exoskeleton model ---------------------------------------------
+
+
+@pytest.fixture(scope="module", params=[6, 8, 11], ids=lambda age: f"age{age}")
+def fitted(request) -> tuple[pin.Model, CasadiDynamics]:
+    pedexo = pytest.importorskip("pedexo")
+    if not hasattr(pedexo, "build_urdf"):
+        pytest.skip("pedexo.build_urdf not available")
+    child = pedexo.Child.from_age(request.param)
+    urdf = pedexo.build_urdf(child, pedexo.fit_exoskeleton(child))
+    model = pin.buildModelFromXML(urdf, planar_root())
+    return model, CasadiDynamics(model)
+
+
+@settings(
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(data=st.data())
+def test_fitted_model_matches_pinocchio(fitted, data):
+    model, dyn = fitted
+    assert model.nq == 7
+    q, v, a = states(data.draw, model)
+    d = model.createData()
+    assert_close(dyn.rnea(q, v, a), pin.rnea(model, d, q, v, a))
+    assert_close(dyn.mass_matrix(q), _symmetric_crba(model, d, q))
+    assert_close(dyn.nonlinear_effects(q, v), pin.nonLinearEffects(model, d, q, v))
+    assert_close(dyn.gravity(q), pin.computeGeneralizedGravity(model, d, q))
+    assert_close(dyn.center_of_mass(q), pin.centerOfMass(model, d, q))
+    assert_close(dyn.kinetic_energy(q, v), pin.computeKineticEnergy(model, d, q, v))
+    assert_close(dyn.potential_energy(q), pin.computePotentialEnergy(model, d, q))
+    pin.forwardKinematics(model, d, q, v)
+    pin.updateFramePlacements(model, d)
+    qs = ca.SX.sym("q", model.nq)
+    for name in ("left_foot", "right_foot", "hat"):
+        fid = model.getFrameId(name)
+        assert fid < model.nframes
+        assert_close(dyn.frame_position(q, name), d.oMf[fid].translation)
+        assert_close(dyn.frame_rotation(q, name), d.oMf[fid].rotation)
+        expected = pin.getFrameVelocity(model, d, fid, pin.LOCAL_WORLD_ALIGNED).linear
+        assert_close(dyn.frame_velocity(q, v, name), expected)
+        J = ca.Function("J", [qs], [ca.jacobian(dyn.frame_position(qs, name), qs)])(q)
+        expected_J = pin.computeFrameJacobian(model, d, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+        assert_close(J, expected_J)
+
+
 # -- API behaviour ---------------------------------------------------------------------------
 
 
