@@ -16,14 +16,10 @@ def urdf_for(age: float, exo: bool = True, snap: bool = True) -> str:
 
 
 def planar_model(urdf: str):
-    """The URDF under the sagittal planar root (x, z, pitch) of toolchain.md."""
-    import pinocchio as pin
+    """The URDF under the sagittal planar root (x, z, pitch), as pedexo builds it."""
+    from pedexo.biped import sagittal_model
 
-    root = pin.JointModelComposite()
-    root.addJoint(pin.JointModelPX())
-    root.addJoint(pin.JointModelPZ())
-    root.addJoint(pin.JointModelRY())
-    return pin.buildModelFromXML(urdf, root)
+    return sagittal_model(urdf)
 
 
 @pytest.fixture(scope="session")
