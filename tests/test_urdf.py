@@ -22,12 +22,12 @@ from .conftest import planar_model, urdf_for
 
 # Table 6: (length, mass, CoM, inertia) of upper body, thigh, shank; thigh mass 4.404, not 4.60.
 TABLE6 = {
-    "root_joint": (0.621, 22.20, 0.379, 2.0973),
+    "root_pitch": (0.621, 22.20, 0.379, 2.0973),
     "left_hip": (0.324, 4.404, 0.148, 0.0511),
     "left_knee": (0.377, 2.07, 0.221, 0.0492),
 }
 TABLE2 = {
-    "root_joint": (0.621, 21.42, 0.389, 2.0318),
+    "root_pitch": (0.621, 21.42, 0.389, 2.0318),
     "left_hip": (0.324, 3.16, 0.140, 0.0345),
     "left_knee": (0.377, 1.93, 0.228, 0.0473),
 }
@@ -58,7 +58,7 @@ def test_pinocchio_merging_equals_equations_5_to_7(age):
     model = planar_model(pedexo.build_urdf(child, fit))
     links = pedexo.combined_links(child, fit)
     for joint, key in [
-        ("root_joint", "upper_body"),
+        ("root_pitch", "upper_body"),
         ("left_hip", "thigh"),
         ("right_knee", "shank"),
     ]:
