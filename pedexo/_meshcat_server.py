@@ -175,7 +175,12 @@ class LoopbackViewer:
     """
 
     def __init__(self, *, startup_timeout: float = _STARTUP_TIMEOUT) -> None:
-        import meshcat
+        import warnings
+
+        with warnings.catch_warnings():
+            # meshcat 0.3.2 imports zmq.eventloop.ioloop, deprecated since pyzmq 17
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
 
         package_parent = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         env = dict(os.environ)

@@ -1,9 +1,9 @@
 """Browser playback of planar walking trajectories with meshcat (low level).
 
 The trajectories are configurations ``q`` of the Pinocchio model
-``pin.buildModelFromXML(urdf, root)`` whose root joint is the sagittal planar composite
-(prismatic x, prismatic z, revolute y), i.e. ``q = [x, z, pitch, joint angles...]`` in world
-coordinates [m, m, rad, rad...], sampled at ``times`` [s].
+``pedexo.biped.sagittal_model(urdf)`` (the URDF under a sagittal planar root: prismatic x,
+prismatic z, revolute y), i.e. ``q = [x, z, pitch, joint angles...]`` in world coordinates
+[m, m, rad, rad...], sampled at ``times`` [s].
 
 * :func:`animate` loads the URDF's primitive visuals (boxes, cylinders, spheres, URDF
   colours incl. alpha) into a ``meshcat.Visualizer`` and sends one looping
@@ -73,12 +73,10 @@ def _load_robot(urdf: str) -> _Robot:
 
     if not isinstance(urdf, str) or "<robot" not in urdf:
         raise InvalidInputError("urdf", _short(urdf), "a URDF document as a string")
-    root = pin.JointModelComposite()
-    root.addJoint(pin.JointModelPX())
-    root.addJoint(pin.JointModelPZ())
-    root.addJoint(pin.JointModelRY())
+    from pedexo.biped import sagittal_model
+
     try:
-        model = pin.buildModelFromXML(urdf, root)
+        model = sagittal_model(urdf)
         visual_model = pin.buildGeomFromUrdfString(model, urdf, pin.GeometryType.VISUAL)
     except (RuntimeError, ValueError) as exc:
         raise InvalidInputError("urdf", _short(urdf), f"a valid URDF ({exc})") from exc
@@ -198,8 +196,8 @@ def animate(
         vis: a ``meshcat.Visualizer`` (e.g. ``LoopbackViewer().visualizer``).
         urdf: URDF text; its visuals must be primitives (box, cylinder, sphere).
         times: sample times, shape (N,), strictly increasing [s].
-        q: configurations, shape (N, nq): ``[x, z, pitch, joint angles...]`` of the model with
-            the sagittal planar root [m, m, rad, rad...].
+        q: configurations, shape (N, nq): ``[x, z, pitch, joint angles...]`` of
+            ``pedexo.biped.sagittal_model(urdf)`` [m, m, rad, rad...].
         framerate: None: one animation frame per sample, keyed at its time (real-time
             playback). A number: resample ``q`` linearly at this rate [Hz] first (fewer frames
             for a densely sampled simulation; playback is still real time).
