@@ -1,7 +1,8 @@
 """HZD gait optimization by direct collocation (Section 5, equations (15)-(17)).
 
-One step of the pinned model is transcribed with Hermite–Simpson (default) or trapezoidal
-collocation in CasADi and solved by IPOPT with the exact Hessian. Decision variables: the
+One step of the pinned model is transcribed with Legendre–Gauss–Radau (default, degree 5),
+Hermite–Simpson or trapezoidal collocation in CasADi and solved by IPOPT with the exact
+Hessian. Decision variables: the
 states, accelerations and torques at the collocation points and the step duration T. The
 dynamics enter in implicit form (inverse dynamics = B u), which keeps the problem sparse.
 
@@ -39,7 +40,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["GaitOptions", "optimize_gait"]
 
-METHODS = ("hermite-simpson", "trapezoidal")
+METHODS = ("hermite-simpson", "trapezoidal", "radau")
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,12 @@ class GaitOptions:
 
     Attributes:
         nodes: number of collocation intervals N.
-        method: ``"hermite-simpson"`` or ``"trapezoidal"``.
+        method: ``"radau"`` (Legendre–Gauss–Radau, ``degree`` points per interval; default),
+            ``"hermite-simpson"`` or ``"trapezoidal"``. The default is Radau because the
+            stance knee makes the open-loop swing phase strongly unstable (eigenvalues near
+            +20 1/s): only a high-order scheme keeps the open-loop check of the torques within
+            0.5 deg at a size IPOPT solves in under a second (Hermite–Simpson needs far more
+            than 60 intervals for the same accuracy).
         weights: diagonal of W for stance hip, stance knee, swing hip, swing knee [-].
         torque_regularization: ρ of the torque term [rad²/(N·m)²].
         friction: friction coefficient μ of the contact constraints.
@@ -61,12 +67,16 @@ class GaitOptions:
         min_liftoff_velocity: trailing-foot vertical velocity after impact ≥ this [m/s].
         torso_pitch: bounds of the torso pitch [rad].
         max_velocity: bound of every joint rate [rad/s].
+        linear_controls: Hermite–Simpson only: midpoint torque = mean of its knots (removes
+            the odd-even torque oscillation of free midpoint controls).
+        mesh: ``"cosine"`` (knots denser near the impacts) or ``"uniform"``.
+        degree: Radau collocation points per interval (1-9).
         max_iter, tol: IPOPT iteration limit and tolerance.
         verbose: print IPOPT's iteration log (iteration, objective, infeasibility).
     """
 
-    nodes: int = 20
-    method: str = "hermite-simpson"
+    nodes: int = 16
+    method: str = "radau"
     weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     torque_regularization: float = 1e-5
     friction: float = 0.6
@@ -81,6 +91,7 @@ class GaitOptions:
     max_velocity: float = 15.0
     linear_controls: bool = True
     mesh: str = "cosine"
+    degree: int = 5
     max_iter: int = 500
     tol: float = 1e-8
     verbose: bool = False
@@ -89,6 +100,9 @@ class GaitOptions:
         """Self, or an error naming the first bad option."""
         if self.method not in METHODS:
             raise InvalidInputError("method", self.method, f"one of {METHODS}")
+        if self.mesh not in ("cosine", "uniform"):
+            raise InvalidInputError("mesh", self.mesh, "'cosine' or 'uniform'")
+        OutOfRangeError.check("degree", self.degree, 1, 9, "")
         if isinstance(self.nodes, bool) or not isinstance(self.nodes, (int, np.integer)):
             raise InvalidInputError("nodes", self.nodes, "an integer")
         OutOfRangeError.check("nodes", self.nodes, 4, 400, "")
@@ -103,40 +117,101 @@ class GaitOptions:
 
 
 def _knots(options: GaitOptions) -> np.ndarray:
-    """Normalized knot times τ_k: uniform, or clustered at both ends of the step (cosine)."""
+    """Normalized knot times τ_k: uniform, or denser at both ends of the step ("cosine":
+    half uniform, half Chebyshev spacing), where impacts make the motion fastest."""
     k = np.arange(options.nodes + 1) / options.nodes
     if options.mesh == "uniform":
         return k
     return 0.5 * k + 0.25 * (1.0 - np.cos(np.pi * k))
 
 
-def _quadrature(options: GaitOptions) -> np.ndarray:
-    """Weights of the collocation points for the objective: Simpson (HS) or trapezoid per
-    interval, scaled so that they sum to the number of points (the plain sum of (17) on a
-    uniform mesh)."""
-    knots = _knots(options)
-    h = np.diff(knots)
-    if options.method == "hermite-simpson":
-        w = np.zeros(2 * options.nodes + 1)
-        w[0:-1:2] += h / 6
-        w[2::2] += h / 6
-        w[1::2] += 4 * h / 6
-    else:
-        w = np.zeros(options.nodes + 1)
-        w[:-1] += h / 2
-        w[1:] += h / 2
-    return w * (len(w) / w.sum())
+@dataclass(frozen=True)
+class _Scheme:
+    """Collocation points of one method on the normalized step τ ∈ [0, 1].
+
+    Attributes:
+        knots: interval boundaries (N + 1,).
+        tau: all points (P,), knots included.
+        weights: quadrature weights of the points for ∫₀¹ (·) dτ (P,).
+        dynamic: points where the dynamics (and path constraints) are imposed (P,) bool.
+        degree: polynomial degree of the state per interval (Radau: d).
+        radau_nodes, radau_derivative: for "radau", the nodes (0 and the d Radau points) and
+            the Lagrange derivative matrix D[r, c] = dL_r/dτ at node c.
+    """
+
+    method: str
+    knots: np.ndarray
+    tau: np.ndarray
+    weights: np.ndarray
+    dynamic: np.ndarray
+    degree: int
+    radau_nodes: np.ndarray | None = None
+    radau_derivative: np.ndarray | None = None
+
+    @classmethod
+    def of(cls, options: GaitOptions) -> _Scheme:
+        knots = _knots(options)
+        h = np.diff(knots)
+        N = options.nodes
+        if options.method == "trapezoidal":
+            w = np.zeros(N + 1)
+            w[:-1] += h / 2
+            w[1:] += h / 2
+            return cls("trapezoidal", knots, knots, w, np.ones(N + 1, bool), 1)
+        if options.method == "hermite-simpson":
+            tau = np.empty(2 * N + 1)
+            tau[0::2] = knots
+            tau[1::2] = 0.5 * (knots[:-1] + knots[1:])
+            w = np.zeros(2 * N + 1)
+            w[0:-1:2] += h / 6
+            w[2::2] += h / 6
+            w[1::2] += 4 * h / 6
+            return cls("hermite-simpson", knots, tau, w, np.ones(2 * N + 1, bool), 2)
+        import casadi as ca
+
+        d = int(options.degree)
+        nodes = np.array([0.0, *ca.collocation_points(d, "radau")])
+        D = np.zeros((d + 1, d + 1))  # D[r, c] = dL_r/dτ at node c
+        quad = np.zeros(d + 1)
+        for r in range(d + 1):
+            poly = np.poly1d([1.0])
+            for m in range(d + 1):
+                if m != r:
+                    poly *= np.poly1d([1.0, -nodes[m]]) / (nodes[r] - nodes[m])
+            D[r] = np.polyder(poly)(nodes)
+            quad[r] = np.polyint(poly)(1.0)
+        tau = np.concatenate([[0.0], (knots[:-1, None] + h[:, None] * nodes[None, 1:]).ravel()])
+        w = np.zeros(len(tau))
+        for k in range(N):
+            w[k * d + 1 : k * d + d + 1] += h[k] * quad[1:]
+        return cls("radau", knots, tau, w, np.ones(len(tau), bool), d, nodes, D)
+
+    def radau_start_weights(self) -> np.ndarray:
+        """Lagrange weights that extrapolate the first interval's collocated values to τ = 0."""
+        nodes, d = self.radau_nodes[1:], self.degree
+        return np.array([
+            np.prod([(0.0 - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c])
+            for c in range(d)
+        ])
 
 
-def _points(options: GaitOptions) -> np.ndarray:
-    """Normalized times τ of the collocation points (knots, and midpoints for HS)."""
-    knots = _knots(options)
-    if options.method != "hermite-simpson":
-        return knots
-    points = np.empty(2 * options.nodes + 1)
-    points[0::2] = knots
-    points[1::2] = 0.5 * (knots[:-1] + knots[1:])
-    return points
+def _path_function(sym, mu: float):
+    """SX function of one point's 19 variables: dynamics residual (5), normal force,
+    friction-cone margins (2), phase rate dθ/dt, swing-foot height."""
+    import casadi as ca
+
+    z = ca.SX.sym("z", 19)
+    q, dq, ddq, u = z[0:5], z[5:10], z[10:15], z[15:19]
+    F = sym.stance_force(q, dq, ddq)
+    out = ca.vertcat(
+        sym.inverse_dynamics(q, dq, ddq) - ca.vertcat(0, u),
+        F[1],
+        mu * F[1] - F[0],
+        mu * F[1] + F[0],
+        sym.hip_velocity(q, dq)[0],
+        sym.swing_foot(q)[1],
+    )
+    return ca.Function("path", [z], [out])
 
 
 class _Transcription:
@@ -146,11 +221,12 @@ class _Transcription:
         import casadi as ca
 
         self.options = options
-        self.tau = _points(options)
+        self.scheme = scheme = _Scheme.of(options)
+        self.tau = scheme.tau
         P = len(self.tau)
         self.P = P
-        T = ca.SX.sym("T")
-        Z = ca.SX.sym("z", 19, P)  # per point: q(5), dq(5), ddq(5), u(4)
+        T = ca.MX.sym("T")
+        Z = ca.MX.sym("z", 19, P)  # per point: q(5), dq(5), ddq(5), u(4)
         self.T, self.Z = T, Z
         q, dq, ddq, u = Z[0:5, :], Z[5:10, :], Z[10:15, :], Z[15:19, :]
         self._g: list = []
@@ -168,25 +244,28 @@ class _Transcription:
 
         inf = np.inf
         mu = options.friction
-        for j in range(P):
-            qj, dqj, ddqj, uj = q[:, j], dq[:, j], ddq[:, j], u[:, j]
-            tau_j = sym.inverse_dynamics(qj, dqj, ddqj)
-            add(tau_j - ca.vertcat(0, uj), 0.0, 0.0, f"dynamics@{j}")
-            F = sym.stance_force(qj, dqj, ddqj)
-            add(F[1], options.min_normal_force, inf, f"normal_force@{j}")
-            add(mu * F[1] - F[0], 0.0, inf, f"friction+@{j}")
-            add(mu * F[1] + F[0], 0.0, inf, f"friction-@{j}")
-            add(sym.hip_velocity(qj, dqj)[0], options.min_phase_rate, inf, f"phase_rate@{j}")
-            if 0 < j < P - 1:
-                E = sym.swing_foot(qj)
-                floor = 4.0 * options.clearance * self.tau[j] * (1.0 - self.tau[j])
-                add(E[1], floor, inf, f"clearance@{j}")
+        # Dynamics and path constraints at every collocated point, one mapped function.
+        path = _path_function(sym, mu)
+        points = np.flatnonzero(scheme.dynamic)
+        floors = np.array(
+            [4.0 * options.clearance * t * (1.0 - t) if 0 < j < P - 1 else -inf
+             for j, t in zip(points, self.tau[points])]
+        )
+        values = path.map(len(points))(Z[:, points.tolist()])
+        low = [0.0] * 5 + [options.min_normal_force, 0.0, 0.0, options.min_phase_rate]
+        labels = [f"dynamics[{i}]" for i in range(5)] + [
+            "normal_force", "friction+", "friction-", "phase_rate", "clearance"]
+        self._g.append(ca.vec(values))
+        for j, floor in zip(points, floors):
+            self._lbg += [*low, floor]
+            self._ubg += [0.0] * 5 + [inf] * 5
+            self.names += [f"{label}@{j}" for label in labels]
 
         N = options.nodes
-        knots = _knots(options)
+        knots = scheme.knots
         for k in range(N):
             h = T * float(knots[k + 1] - knots[k])
-            if options.method == "hermite-simpson":
+            if scheme.method == "hermite-simpson":
                 a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
                 add(q[:, m] - 0.5 * (q[:, a] + q[:, b]) - h / 8 * (dq[:, a] - dq[:, b]), 0, 0,
                     f"hs_mid_q@{k}")
@@ -198,10 +277,23 @@ class _Transcription:
                     f"hs_dq@{k}")
                 if options.linear_controls:
                     add(u[:, m] - 0.5 * (u[:, a] + u[:, b]), 0, 0, f"hs_mid_u@{k}")
-            else:
+            elif scheme.method == "trapezoidal":
                 a, b = k, k + 1
                 add(q[:, b] - q[:, a] - h / 2 * (dq[:, a] + dq[:, b]), 0, 0, f"trap_q@{k}")
                 add(dq[:, b] - dq[:, a] - h / 2 * (ddq[:, a] + ddq[:, b]), 0, 0, f"trap_dq@{k}")
+            else:
+                d, D = scheme.degree, scheme.radau_derivative
+                cols = list(range(k * d, k * d + d + 1))
+                if k == 0:  # the step's first point: the torque the Radau profile has at τ = 0
+                    start = scheme.radau_start_weights()
+                    u0 = sum(float(start[c]) * u[:, c + 1] for c in range(d))
+                    add(u[:, 0] - u0, 0, 0, "radau_u_start")
+                for c in range(1, d + 1):
+                    j = k * d + c
+                    dq_poly = sum(float(D[r, c]) * q[:, cols[r]] for r in range(d + 1))
+                    ddq_poly = sum(float(D[r, c]) * dq[:, cols[r]] for r in range(d + 1))
+                    add(dq_poly - h * dq[:, j], 0, 0, f"radau_q@{k}.{c}")
+                    add(ddq_poly - h * ddq[:, j], 0, 0, f"radau_dq@{k}.{c}")
 
         # Hybrid periodicity and the impact at T.
         qN, dqN = q[:, -1], dq[:, -1]
@@ -226,7 +318,8 @@ class _Transcription:
         self.reference = np.asarray(ref)
         sqrt_w = np.sqrt(np.asarray(options.weights, dtype=float))
         err = q[1:5, :] - ca.DM(self.reference.T)
-        weights = ca.DM(_quadrature(options)).T  # (1, P)
+        quadrature = scheme.weights * (P / scheme.weights.sum())  # the plain sum of (17)
+        weights = ca.DM(quadrature).T  # (1, P) on a uniform mesh
         tracking = ca.sum1(ca.sum2(ca.mtimes(ca.DM(sqrt_w), weights) * err**2))
         effort = ca.sum1(ca.sum2(ca.mtimes(ca.DM.ones(4, 1), weights) * u**2))
         self.objective = T * (tracking + options.torque_regularization * effort)
@@ -382,7 +475,7 @@ def optimize_gait(
         },
         version=__version__,
     )
-    gait.verification = verify_open_loop(gait, model, opts.method)
+    gait.verification = verify_open_loop(gait, model, opts)
     return gait
 
 
@@ -395,32 +488,50 @@ def _child_dict(child: Child) -> dict[str, Any]:
     }
 
 
-def torque_profile(gait: Gait, method: str):
-    """u(t) as the collocation defines it: quadratic per interval (HS) or linear (trapezoid)."""
-    from scipy.interpolate import interp1d
+def torque_profile(gait: Gait, options: GaitOptions | dict):
+    """u(t) as the collocation defines it: per interval, quadratic through knot, midpoint and
+    knot (Hermite–Simpson), linear (trapezoidal), or the degree d − 1 Lagrange polynomial
+    through the collocation points (Radau)."""
+    opts = options if isinstance(options, GaitOptions) else _options_from(options)
+    scheme = _Scheme.of(opts)
+    T = gait.step_period
+    knots = scheme.knots * T
+    u = np.asarray(gait.u)
 
-    if method == "hermite-simpson":
-        return interp1d(gait.t, gait.u, axis=0, kind="quadratic", assume_sorted=True,
-                        fill_value="extrapolate") if len(gait.t) < 3 else _piecewise_quadratic(
-            gait.t, gait.u)
-    return interp1d(gait.t, gait.u, axis=0, assume_sorted=True, fill_value="extrapolate")
-
-
-def _piecewise_quadratic(t: np.ndarray, u: np.ndarray):
-    """Interval-wise quadratic through (knot, midpoint, knot) samples of Hermite–Simpson."""
-    knots = t[::2]
-
-    def evaluate(time_: float) -> np.ndarray:
+    def interval(time_: float) -> tuple[int, float]:
         k = int(np.clip(np.searchsorted(knots, time_, side="right") - 1, 0, len(knots) - 2))
-        t0, t1 = knots[k], knots[k + 1]
-        x = (time_ - t0) / (t1 - t0)
-        a, m, b = u[2 * k], u[2 * k + 1], u[2 * k + 2]
-        return a * (1 - x) * (1 - 2 * x) + m * 4 * x * (1 - x) + b * x * (2 * x - 1)
+        return k, (time_ - knots[k]) / (knots[k + 1] - knots[k])
+
+    if scheme.method == "trapezoidal":
+        def evaluate(time_: float) -> np.ndarray:
+            k, x = interval(time_)
+            return u[k] * (1 - x) + u[k + 1] * x
+    elif scheme.method == "hermite-simpson":
+        def evaluate(time_: float) -> np.ndarray:
+            k, x = interval(time_)
+            a, m, b = u[2 * k], u[2 * k + 1], u[2 * k + 2]
+            return a * (1 - x) * (1 - 2 * x) + m * 4 * x * (1 - x) + b * x * (2 * x - 1)
+    else:
+        d, nodes = scheme.degree, scheme.radau_nodes[1:]
+
+        def evaluate(time_: float) -> np.ndarray:
+            k, x = interval(time_)
+            out = np.zeros(u.shape[1])
+            for c in range(d):
+                basis = np.prod([(x - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c])
+                out += basis * u[k * d + c + 1]
+            return out
 
     return evaluate
 
 
-def verify_open_loop(gait: Gait, model: BipedModel, method: str) -> dict[str, Any]:
+def _options_from(data: dict) -> GaitOptions:
+    names = {f.name for f in dataclasses.fields(GaitOptions)}
+    values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in data.items() if k in names}
+    return GaitOptions(**values)
+
+
+def verify_open_loop(gait: Gait, model: BipedModel, options: GaitOptions) -> dict[str, Any]:
     """Integrate the optimized torques open loop from x(0) over one step (DOP853, tight).
 
     Returns the maximum joint-angle deviation from the collocation trajectory [deg]; a
@@ -428,7 +539,7 @@ def verify_open_loop(gait: Gait, model: BipedModel, method: str) -> dict[str, An
     """
     from scipy.integrate import solve_ivp
 
-    u_of_t = torque_profile(gait, method)
+    u_of_t = torque_profile(gait, options)
 
     def rhs(time_: float, x: np.ndarray) -> np.ndarray:
         return np.concatenate([x[5:], model.forward_dynamics(x[:5], x[5:], u_of_t(time_))])
