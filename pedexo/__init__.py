@@ -6,6 +6,7 @@ hybrid simulation and meshcat playback. Heavy dependencies load on first use.
 
 from __future__ import annotations
 
+from .biped import BipedModel, Impact
 from .child import Child
 from .errors import InvalidInputError, OutOfRangeError, PedexoError, SolverError
 from .exoskeleton import (
@@ -17,20 +18,31 @@ from .exoskeleton import (
     fit_exoskeleton,
     thigh_subassembly,
 )
+from .gait import Gait
+from .gait_optimization import GaitOptions, optimize_gait
+from .reference_gait import SPEEDS, ReferenceGait, reference_gait
 from .rigid_body import RigidPart, combine
+from .spatiotemporal import Spatiotemporal, spatiotemporal
 from .urdf import build_urdf, xacro_args
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "SPEEDS",
     "Actuator",
+    "BipedModel",
     "Child",
     "FrameFit",
+    "Gait",
+    "GaitOptions",
+    "Impact",
     "InvalidInputError",
     "OutOfRangeError",
     "PedexoError",
+    "ReferenceGait",
     "RigidPart",
     "SolverError",
+    "Spatiotemporal",
     "__version__",
     "actuator",
     "build_urdf",
@@ -38,6 +50,9 @@ __all__ = [
     "combined_links",
     "exoskeleton_components",
     "fit_exoskeleton",
+    "optimize_gait",
+    "reference_gait",
+    "spatiotemporal",
     "thigh_subassembly",
     "xacro_args",
 ]

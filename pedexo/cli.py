@@ -115,6 +115,42 @@ def _cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_writable(path: str | None) -> None:
+    """Fail before a long computation when the output cannot be written."""
+    import os
+    from pathlib import Path
+
+    if path in (None, "-"):
+        return
+    parent = Path(path).resolve().parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise PedexoError(f"cannot write {path}: {parent} is not a writable directory")
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from .biped import BipedModel
+    from .gait_optimization import optimize_gait
+    from .report import gait_results_table
+
+    _check_writable(args.output)
+    child, fit = _child_and_fit(args)
+    model = BipedModel.from_child(child, fit)
+    print(f"optimizing one step of {child.describe()}; {fit.describe()}", file=sys.stderr)
+    print(f"{'iter':>4s}  {'objective':>12s}  {'infeasibility':>13s}", file=sys.stderr)
+
+    def progress(iteration: int, objective: float, violation: float) -> None:
+        print(f"{iteration:4d}  {objective:12.6g}  {violation:13.3e}", file=sys.stderr, flush=True)
+
+    options = {"nodes": args.nodes, "method": args.method, "max_iter": args.max_iter}
+    options = {k: v for k, v in options.items() if v is not None}
+    gait = optimize_gait(model, child, args.speed, fit=fit, progress=progress, **options)
+    print(gait_results_table(gait))
+    if args.output not in (None, "-"):
+        gait.save(args.output)
+        print(f"wrote {args.output}", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of the ``pedexo`` command (all lengths in m, masses in kg, times in s)."""
     from . import __version__
@@ -140,6 +176,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_child_arguments(p)
     p.set_defaults(run=_cmd_params)
+
+    p = sub.add_parser(
+        "optimize",
+        help="optimize an HZD gait that tracks healthy child gait",
+        description="Direct-collocation HZD gait optimization (CasADi/IPOPT); SI units.",
+    )
+    _add_child_arguments(p)
+    p.add_argument(
+        "--speed",
+        default="Free",
+        help="reference speed group: 'Very Slow', Slow, Free (default), Fast, 'Very Fast'",
+    )
+    p.add_argument("--nodes", type=int, help="collocation intervals N (default 16)")
+    p.add_argument(
+        "--method",
+        choices=("radau", "hermite-simpson", "trapezoidal"),
+        help="collocation scheme (default radau)",
+    )
+    p.add_argument("--max-iter", type=int, help="IPOPT iteration limit (default 500)")
+    p.add_argument("-o", "--output", help="gait file to write (JSON)")
+    p.set_defaults(run=_cmd_optimize)
     return parser
 
 

@@ -119,9 +119,7 @@ class Gait:
         from scipy.interpolate import CubicHermiteSpline
 
         low, high = self.phase_range
-        theta_dot = np.array(
-            [self.model.hip(q, dq)[1][0] for q, dq in zip(self.q, self.dq)]
-        )
+        theta_dot = np.array([self.model.hip(q, dq)[1][0] for q, dq in zip(self.q, self.dq)])
         s_dot = theta_dot / (high - low)
         return CubicHermiteSpline(self.s, self.q[:, 1:], self.dq[:, 1:] / s_dot[:, None])
 
@@ -173,14 +171,16 @@ class Gait:
         out: dict[str, Any] = {"format": FORMAT, "format_version": FORMAT_VERSION}
         out["pedexo_version"] = self.version
         out["units"] = "SI: s, rad, rad/s, N·m, N, N·s, m"
-        out["coordinates"] = ["torso_pitch", "stance_hip", "stance_knee", "swing_hip",
-                              "swing_knee"]
+        out["coordinates"] = ["torso_pitch", "stance_hip", "stance_knee", "swing_hip", "swing_knee"]
         for name in _ARRAYS:
             out[name] = np.asarray(getattr(self, name)).tolist()
         out["impulse"] = np.asarray(self.impulse).tolist()
         out["trailing_liftoff_velocity"] = self.trailing_liftoff_velocity
-        summary = {"step_period": self.step_period, "step_length": self.step_length,
-                   "speed": self.speed}
+        summary = {
+            "step_period": self.step_period,
+            "step_length": self.step_length,
+            "speed": self.speed,
+        }
         for key in ("child", "fit", "options", "bounds", "stats", "verification"):
             out[key] = getattr(self, key)
         out["summary"] = summary

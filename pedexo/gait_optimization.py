@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -78,7 +79,7 @@ class GaitOptions:
     nodes: int = 16
     method: str = "radau"
     weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    torque_regularization: float = 1e-5
+    torque_regularization: float = 1e-4
     friction: float = 0.6
     clearance: float = 0.02
     n_sd: float = 2.0
@@ -189,10 +190,12 @@ class _Scheme:
     def radau_start_weights(self) -> np.ndarray:
         """Lagrange weights that extrapolate the first interval's collocated values to τ = 0."""
         nodes, d = self.radau_nodes[1:], self.degree
-        return np.array([
-            np.prod([(0.0 - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c])
-            for c in range(d)
-        ])
+        return np.array(
+            [
+                np.prod([(0.0 - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c])
+                for c in range(d)
+            ]
+        )
 
 
 def _path_function(sym, mu: float):
@@ -248,13 +251,20 @@ class _Transcription:
         path = _path_function(sym, mu)
         points = np.flatnonzero(scheme.dynamic)
         floors = np.array(
-            [4.0 * options.clearance * t * (1.0 - t) if 0 < j < P - 1 else -inf
-             for j, t in zip(points, self.tau[points])]
+            [
+                4.0 * options.clearance * t * (1.0 - t) if 0 < j < P - 1 else -inf
+                for j, t in zip(points, self.tau[points])
+            ]
         )
         values = path.map(len(points))(Z[:, points.tolist()])
         low = [0.0] * 5 + [options.min_normal_force, 0.0, 0.0, options.min_phase_rate]
         labels = [f"dynamics[{i}]" for i in range(5)] + [
-            "normal_force", "friction+", "friction-", "phase_rate", "clearance"]
+            "normal_force",
+            "friction+",
+            "friction-",
+            "phase_rate",
+            "clearance",
+        ]
         self._g.append(ca.vec(values))
         for j, floor in zip(points, floors):
             self._lbg += [*low, floor]
@@ -267,14 +277,30 @@ class _Transcription:
             h = T * float(knots[k + 1] - knots[k])
             if scheme.method == "hermite-simpson":
                 a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
-                add(q[:, m] - 0.5 * (q[:, a] + q[:, b]) - h / 8 * (dq[:, a] - dq[:, b]), 0, 0,
-                    f"hs_mid_q@{k}")
-                add(dq[:, m] - 0.5 * (dq[:, a] + dq[:, b]) - h / 8 * (ddq[:, a] - ddq[:, b]), 0,
-                    0, f"hs_mid_dq@{k}")
-                add(q[:, b] - q[:, a] - h / 6 * (dq[:, a] + 4 * dq[:, m] + dq[:, b]), 0, 0,
-                    f"hs_q@{k}")
-                add(dq[:, b] - dq[:, a] - h / 6 * (ddq[:, a] + 4 * ddq[:, m] + ddq[:, b]), 0, 0,
-                    f"hs_dq@{k}")
+                add(
+                    q[:, m] - 0.5 * (q[:, a] + q[:, b]) - h / 8 * (dq[:, a] - dq[:, b]),
+                    0,
+                    0,
+                    f"hs_mid_q@{k}",
+                )
+                add(
+                    dq[:, m] - 0.5 * (dq[:, a] + dq[:, b]) - h / 8 * (ddq[:, a] - ddq[:, b]),
+                    0,
+                    0,
+                    f"hs_mid_dq@{k}",
+                )
+                add(
+                    q[:, b] - q[:, a] - h / 6 * (dq[:, a] + 4 * dq[:, m] + dq[:, b]),
+                    0,
+                    0,
+                    f"hs_q@{k}",
+                )
+                add(
+                    dq[:, b] - dq[:, a] - h / 6 * (ddq[:, a] + 4 * ddq[:, m] + ddq[:, b]),
+                    0,
+                    0,
+                    f"hs_dq@{k}",
+                )
                 if options.linear_controls:
                     add(u[:, m] - 0.5 * (u[:, a] + u[:, b]), 0, 0, f"hs_mid_u@{k}")
             elif scheme.method == "trapezoidal":
@@ -370,7 +396,53 @@ class _Transcription:
         return [(self.names[i], float(amount[i])) for i in order if amount[i] > 0]
 
 
-def _solver(transcription: _Transcription, options: GaitOptions):
+def _progress_callback(transcription: _Transcription, report):
+    """A CasADi iteration callback that calls ``report(iteration, objective, infeasibility)``."""
+    import casadi as ca
+
+    nx, ng = transcription.x.numel(), transcription.g.numel()
+    lbg, ubg = transcription.lbg, transcription.ubg
+
+    class Progress(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.iteration = 0
+            self.construct("progress", {})
+
+        def get_n_in(self) -> int:
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self) -> int:
+            return 1
+
+        def get_name_in(self, i: int) -> str:
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i: int) -> str:
+            return "ret"
+
+        def get_sparsity_in(self, i: int):
+            name = ca.nlpsol_out(i)
+            if name == "f":
+                return ca.Sparsity.scalar()
+            if name in ("x", "lam_x"):
+                return ca.Sparsity.dense(nx)
+            if name in ("g", "lam_g"):
+                return ca.Sparsity.dense(ng)
+            return ca.Sparsity(0, 0)
+
+        def eval(self, arg):
+            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+            f = float(arg[ca.nlpsol_out().index("f")])
+            violation = float(np.max(np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)))
+            report(self.iteration, f, violation)
+            self.iteration += 1
+            return [0]
+
+    return Progress()
+
+
+def _solver(transcription: _Transcription, options: GaitOptions, callback=None):
     import casadi as ca
 
     nlp = {"x": transcription.x, "f": transcription.objective, "g": transcription.g}
@@ -383,7 +455,8 @@ def _solver(transcription: _Transcription, options: GaitOptions):
         "sb": "yes",
         "print_timing_statistics": "no",
     }
-    return ca.nlpsol("gait", "ipopt", nlp, {"ipopt": ipopt, "print_time": False})
+    extra = {"iteration_callback": callback} if callback is not None else {}
+    return ca.nlpsol("gait", "ipopt", nlp, {"ipopt": ipopt, "print_time": False, **extra})
 
 
 def optimize_gait(
@@ -392,6 +465,7 @@ def optimize_gait(
     speed: str = "Free",
     *,
     fit: FrameFit | None = None,
+    progress: Callable[[int, float, float], None] | None = None,
     **options: Any,
 ) -> Gait:
     """An HZD gait of ``model`` tracking healthy child gait within ``child``'s bounds.
@@ -401,6 +475,8 @@ def optimize_gait(
         child: the child whose spatiotemporal bounds (Table 5 ± 2 SD) apply.
         speed: reference speed group (``"Free"``, ``"Slow"``, ...).
         fit: the frame settings, stored in the result (informational).
+        progress: called after every IPOPT iteration with (iteration, objective,
+            largest constraint violation).
         **options: fields of :class:`GaitOptions` (``nodes``, ``method``, ``weights``, ...).
 
     Returns:
@@ -427,7 +503,8 @@ def optimize_gait(
     started = time.perf_counter()
     sym = BipedCasadi(model)
     tr = _Transcription(model, sym, reference, bounds, opts)
-    solver = _solver(tr, opts)
+    callback = _progress_callback(tr, progress) if progress is not None else None
+    solver = _solver(tr, opts, callback)
     built = time.perf_counter()
     x0 = tr.initial_guess(reference, bounds, model)
     sol = solver(x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
@@ -453,15 +530,20 @@ def optimize_gait(
     force = np.array([model.stance_force(q[j], dq[j], u[j]) for j in range(tr.P)])
     impact = model.impact(q[-1], dq[-1], friction=opts.friction)
     gait = Gait(
-        t=t, q=q, dq=dq, ddq=ddq, u=u, stance_force=force, reference=tr.reference,
+        t=t,
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        u=u,
+        stance_force=force,
+        reference=tr.reference,
         impulse=impact.impulse,
         trailing_liftoff_velocity=float(impact.trailing_foot_velocity[1]),
         urdf=model.urdf or "",
         child=_child_dict(child),
         fit=dataclasses.asdict(fit) if fit is not None else {},
         options={**dataclasses.asdict(opts), "speed": reference.speed_group},
-        bounds={**{k: list(v) for k, v in bounds.items()},
-                "table5": dataclasses.asdict(targets)},
+        bounds={**{k: list(v) for k, v in bounds.items()}, "table5": dataclasses.asdict(targets)},
         stats={
             "status": status,
             "success": True,
@@ -481,9 +563,13 @@ def optimize_gait(
 
 def _child_dict(child: Child) -> dict[str, Any]:
     return {
-        "height": child.height, "mass": child.mass, "age": child.age,
-        "thigh_length": child.thigh_length, "shank_length": child.shank_length,
-        "hip_width": child.hip_width, "from_census": child.from_census,
+        "height": child.height,
+        "mass": child.mass,
+        "age": child.age,
+        "thigh_length": child.thigh_length,
+        "shank_length": child.shank_length,
+        "hip_width": child.hip_width,
+        "from_census": child.from_census,
         "measured": list(child.measured),
     }
 
@@ -503,10 +589,12 @@ def torque_profile(gait: Gait, options: GaitOptions | dict):
         return k, (time_ - knots[k]) / (knots[k + 1] - knots[k])
 
     if scheme.method == "trapezoidal":
+
         def evaluate(time_: float) -> np.ndarray:
             k, x = interval(time_)
             return u[k] * (1 - x) + u[k + 1] * x
     elif scheme.method == "hermite-simpson":
+
         def evaluate(time_: float) -> np.ndarray:
             k, x = interval(time_)
             a, m, b = u[2 * k], u[2 * k + 1], u[2 * k + 2]
@@ -518,7 +606,9 @@ def torque_profile(gait: Gait, options: GaitOptions | dict):
             k, x = interval(time_)
             out = np.zeros(u.shape[1])
             for c in range(d):
-                basis = np.prod([(x - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c])
+                basis = np.prod(
+                    [(x - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c]
+                )
                 out += basis * u[k * d + c + 1]
             return out
 
@@ -545,10 +635,15 @@ def verify_open_loop(gait: Gait, model: BipedModel, options: GaitOptions) -> dic
         return np.concatenate([x[5:], model.forward_dynamics(x[:5], x[5:], u_of_t(time_))])
 
     x0 = np.concatenate([gait.q[0], gait.dq[0]])
-    result = solve_ivp(rhs, (gait.t[0], gait.t[-1]), x0, method="DOP853", t_eval=gait.t,
-                       rtol=1e-10, atol=1e-10)
+    result = solve_ivp(
+        rhs, (gait.t[0], gait.t[-1]), x0, method="DOP853", t_eval=gait.t, rtol=1e-10, atol=1e-10
+    )
     if not result.success or result.y.shape[1] != len(gait.t):
         return {"max_error_deg": float("inf"), "message": str(result.message)}
     error = np.degrees(np.max(np.abs(result.y[:5].T - gait.q)))
-    return {"max_error_deg": float(error), "integrator": "DOP853 rtol=atol=1e-10",
-            "tolerance_deg": 0.5, "passed": bool(error <= 0.5)}
+    return {
+        "max_error_deg": float(error),
+        "integrator": "DOP853 rtol=atol=1e-10",
+        "tolerance_deg": 0.5,
+        "passed": bool(error <= 0.5),
+    }

@@ -8,7 +8,7 @@ from .child import Child
 from .exoskeleton import FrameFit, combined_links, exoskeleton_components
 from .rigid_body import RigidPart
 
-__all__ = ["format_table", "parameter_tables"]
+__all__ = ["format_table", "gait_results_table", "parameter_tables"]
 
 
 def format_table(header: Sequence[str], rows: Sequence[Sequence[object]], title: str = "") -> str:
@@ -24,8 +24,19 @@ def format_table(header: Sequence[str], rows: Sequence[Sequence[object]], title:
     lines = [title] if title else []
     lines.append("  ".join(h.ljust(w) for h, w in zip(header, widths)))
     lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
+    for r in cells:
+        first = r[0].ljust(widths[0])
+        rest = [c.rjust(w) if _numeric(c) else c.ljust(w) for c, w in zip(r[1:], widths[1:])]
+        lines.append("  ".join([first, *rest]).rstrip())
     return "\n".join(lines)
+
+
+def _numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _link_rows(parts: Sequence[RigidPart]) -> list[list[object]]:
@@ -61,3 +72,81 @@ def parameter_tables(child: Child, fit: FrameFit) -> str:
         f"{1000 * fit.shank_margin:.1f} mm",
     ]
     return "\n\n".join(blocks)
+
+
+JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee")
+
+
+def gait_results_table(gait) -> str:
+    """An optimized gait's figures beside the paper's (Section 6) and the actuator ratings."""
+    from .exoskeleton import actuator
+
+    act = actuator()
+    low, high = gait.bounds["step_period"]
+    t5 = gait.bounds.get("table5", {})
+    rows: list[list[object]] = [
+        [
+            "step period (s)",
+            gait.step_period,
+            0.518,
+            f"Table 5: {t5.get('step_period', 0):.3f} ± 2 SD = [{low:.3f}, {high:.3f}]",
+        ],
+        [
+            "step length (m)",
+            gait.step_length,
+            None,
+            "[{:.3f}, {:.3f}]".format(*gait.bounds["step_length"]),
+        ],
+        ["speed (m/s)", gait.speed, None, "[{:.3f}, {:.3f}]".format(*gait.bounds["speed"])],
+    ]
+    rms = gait.rms_to_reference()
+    peak = gait.peak_torques()
+    rms_u = gait.rms_torques()
+    for i, name in enumerate(JOINTS):
+        rows.append([f"RMS to reference, {name} (deg)", float(rms[i]), None, ""])
+    for i, name in enumerate(JOINTS):
+        verdict = "within" if peak[i] <= act.peak_torque else "EXCEEDS"
+        rows.append(
+            [
+                f"peak torque, {name} (N m)",
+                float(peak[i]),
+                None,
+                f"{verdict} actuator peak {act.peak_torque:g}",
+            ]
+        )
+    for i, name in enumerate(JOINTS):
+        verdict = "within" if rms_u[i] <= act.continuous_torque else "EXCEEDS"
+        rows.append(
+            [
+                f"RMS torque, {name} (N m)",
+                float(rms_u[i]),
+                None,
+                f"{verdict} continuous {act.continuous_torque:g}",
+            ]
+        )
+    margins = gait.contact_margins()
+    rows += [
+        ["min stance normal force (N)", margins["min_normal_force"], None, "> 0"],
+        [
+            "min friction-cone margin (N)",
+            margins["min_friction_margin"],
+            None,
+            f"mu = {gait.options.get('friction', 0.6)}",
+        ],
+        ["impact impulse F^N (N s)", margins["impulse_normal"], None, "> 0"],
+        ["impulse friction margin (N s)", margins["impulse_friction_margin"], None, ">= 0"],
+        ["trailing-foot lift-off (m/s)", margins["trailing_liftoff_velocity"], None, "> 0"],
+        ["open-loop check (deg)", gait.verification.get("max_error_deg"), None, "<= 0.5"],
+        ["IPOPT iterations", gait.stats.get("iterations"), None, gait.stats.get("status", "")],
+        [
+            "solve time (s)",
+            gait.stats.get("solve_time"),
+            None,
+            f"build {gait.stats.get('build_time', 0):.2f} s",
+        ],
+    ]
+    return format_table(
+        ["quantity", "pedexo", "paper", "bound / note"],
+        rows,
+        "Optimized gait (paper: Section 6; not reported there: blank)",
+    )

@@ -69,15 +69,12 @@ def test_casadi_matches_pinocchio(age, q, dq, ddq, u):
 
 
 def test_exact_jacobians_match_finite_differences():
-    biped, sym = models(8)
+    _biped, sym = models(8)
     rng = np.random.default_rng(1)
     x = np.concatenate([[0.05, -0.2, 0.3, 0.25, 0.4], rng.uniform(-1, 1, 5)])
     q, dq = ca.SX.sym("q", 5), ca.SX.sym("dq", 5)
     for name, fn in [("inverse_dynamics_free", None), ("impact", sym.impact)]:
-        if fn is None:
-            expr = sym.inverse_dynamics(q, dq, ca.DM.zeros(5))
-        else:
-            expr = ca.vertcat(*fn(q, dq))
+        expr = sym.inverse_dynamics(q, dq, ca.DM.zeros(5)) if fn is None else ca.vertcat(*fn(q, dq))
         xs = ca.vertcat(q, dq)
         J = ca.Function("J", [xs], [ca.jacobian(expr, xs)])(x).full()
         f = ca.Function("f", [xs], [expr])

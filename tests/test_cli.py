@@ -28,8 +28,20 @@ def test_urdf_to_file(tmp_path):
 
 def test_urdf_measured_and_explicit_settings(tmp_path, capsys):
     out = tmp_path / "m.urdf"
-    args = ["urdf", "--height", "1.35", "--mass", "30", "--hip-width", "0.25",
-            "--thigh-length", "0.338", "--no-exo", "-o", str(out)]
+    args = [
+        "urdf",
+        "--height",
+        "1.35",
+        "--mass",
+        "30",
+        "--hip-width",
+        "0.25",
+        "--thigh-length",
+        "0.338",
+        "--no-exo",
+        "-o",
+        str(out),
+    ]
     assert main(args) == 0
     text = out.read_text()
     assert "exo_" not in text and 'xyz="0 0.125 0"' in text
@@ -38,8 +50,15 @@ def test_urdf_measured_and_explicit_settings(tmp_path, capsys):
 def test_params_prints_the_three_tables(capsys):
     assert main(["params", "--age", "8"]) == 0
     text = capsys.readouterr().out
-    for word in ("Child segments", "Exoskeleton components", "Child + exoskeleton links",
-                 "hole 5", "22.2", "4.404", "21.42"):
+    for word in (
+        "Child segments",
+        "Exoskeleton components",
+        "Child + exoskeleton links",
+        "hole 5",
+        "22.2",
+        "4.404",
+        "21.42",
+    ):
         assert word in text
 
 
@@ -76,3 +95,25 @@ def test_unwritable_output_path(tmp_path):
     assert result.returncode != 0
     assert len(result.stderr.strip().splitlines()) == 1
     assert "cannot write" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_optimize_writes_a_gait_and_prints_results(tmp_path):
+    out = tmp_path / "gait8.json"
+    result = run("optimize", "--age", "8", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "step period (s)" in result.stdout and "0.518" in result.stdout
+    assert "objective" in result.stderr and "infeasibility" in result.stderr  # live progress
+    from pedexo.gait import Gait
+
+    gait = Gait.load(out)
+    assert 0.41 < gait.step_period < 0.54
+
+
+def test_optimize_failure_one_line_no_file(tmp_path):
+    out = tmp_path / "gait.json"
+    result = run("optimize", "--age", "8", "--max-iter", "3", "-o", str(out))
+    assert result.returncode != 0
+    errors = [line for line in result.stderr.splitlines() if "error" in line]
+    assert len(errors) == 1 and "Maximum_Iterations_Exceeded" in errors[0]
+    assert "largest constraint violations" in errors[0] and "Traceback" not in result.stderr
+    assert not out.exists()
