@@ -16,7 +16,9 @@ import numpy as np
 Case = tuple[str, Callable[[], object], str]
 
 
-def median_time(fn: Callable[[], object], *, min_time: float = 0.2, max_runs: int = 100000) -> float:
+def median_time(
+    fn: Callable[[], object], *, min_time: float = 0.2, max_runs: int = 100000
+) -> float:
     """Median wall time of one call [s], over batches sized to take ~1 ms each."""
     fn()
     start = time.perf_counter()
@@ -43,8 +45,75 @@ def urdf_cases() -> list[Case]:
     return [("urdf: build_urdf (8-year-old)", lambda: pedexo.build_urdf(child, fit), "<= 50 ms")]
 
 
+def _state():
+    q = np.array([0.05, -0.3, 0.2, 0.25, 0.4])
+    dq = np.array([0.1, 1.0, -0.5, -2.0, 1.5])
+    return q, dq, np.array([1.0, -2.0, 3.0, 0.5, -1.0]), np.array([5.0, -3.0, 2.0, 1.0])
+
+
+def dynamics_cases() -> list[Case]:
+    import pedexo
+
+    model = pedexo.BipedModel.from_child(pedexo.Child.from_age(8))
+    q, dq, _, u = _state()
+    return [
+        ("dynamics: M(q)", lambda: model.M(q), "<= 10 us"),
+        ("dynamics: C(q, dq)", lambda: model.C(q, dq), "<= 10 us"),
+        ("dynamics: G(q)", lambda: model.G(q), "<= 10 us"),
+        ("dynamics: forward_dynamics", lambda: model.forward_dynamics(q, dq, u), "<= 20 us"),
+        ("dynamics: impact", lambda: model.impact(q, dq), "<= 20 us"),
+        ("dynamics: swing_foot", lambda: model.swing_foot(q), ""),
+    ]
+
+
+def casadi_cases() -> list[Case]:
+    import casadi as ca
+
+    import pedexo
+    from pedexo.biped_casadi import BipedCasadi
+
+    sym = BipedCasadi(pedexo.BipedModel.from_child(pedexo.Child.from_age(8)))
+    q, dq, ddq, u = _state()
+    cases: list[Case] = []
+    for name, args in [
+        ("inverse_dynamics", (q, dq, ddq)),
+        ("forward_dynamics", (q, dq, u)),
+        ("stance_force", (q, dq, ddq)),
+        ("swing_foot", (q,)),
+        ("impact", (q, dq)),
+    ]:
+        fn = sym.functions[name]
+        cases.append((f"casadi: {name}", lambda fn=fn, args=args: fn(*args), ""))
+        inputs = [ca.SX.sym(f"x{i}", fn.size1_in(i)) for i in range(fn.n_in())]
+        x = ca.vertcat(*inputs)
+        outputs = fn.call(inputs)
+        jac = ca.Function(f"jacobian_{name}", inputs, [ca.jacobian(ca.vertcat(*outputs), x)])
+        cases.append((f"casadi: jacobian of {name}", lambda jac=jac, args=args: jac(*args), ""))
+    return cases
+
+
+def optimization_cases() -> list[Case]:
+    import pedexo
+    from pedexo.gait_optimization import optimize_gait
+
+    child = pedexo.Child.from_age(8)
+    fit = pedexo.fit_exoskeleton(child)
+    model = pedexo.BipedModel.from_child(child, fit)
+    runs = [optimize_gait(model, child, fit=fit) for _ in range(5)]
+    solve = statistics.median(r.stats["solve_time"] for r in runs)
+    build = statistics.median(r.stats["build_time"] for r in runs)
+    iterations = statistics.median(r.stats["iterations"] for r in runs)
+    print(f"{'optimize: 8-year-old default, IPOPT solve (5 runs)':56s} {_format(solve):>11s}"
+          f"  <= 1.0 s   ({iterations:.0f} iterations; NLP build {_format(build).strip()})")
+    return [("optimize: optimize_gait end to end", lambda: optimize_gait(model, child, fit=fit),
+             "(build + solve + open-loop check)")]
+
+
 SECTIONS: dict[str, Callable[[], list[Case]]] = {
     "urdf": urdf_cases,
+    "dynamics": dynamics_cases,
+    "casadi": casadi_cases,
+    "optimize": optimization_cases,
 }
 
 
