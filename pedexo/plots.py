@@ -62,10 +62,7 @@ def plot_reference_gait(reference: ReferenceGait, path: str | Path) -> Path:
         left.fill_between(
             x, np.degrees(mean - sd), np.degrees(mean + sd), alpha=0.2, color=line.get_color()
         )
-    for window, label in (
-        (cycle.stance_window, "stance window"),
-        (cycle.swing_window, "swing window"),
-    ):
+    for window in (cycle.stance_window, cycle.swing_window):  # the model step's windows
         left.axvline(100 * window[0], ls=":", color="k", lw=0.8)
     left.set(
         xlabel="gait cycle (%)",
