@@ -14,11 +14,13 @@ from .errors import InvalidInputError
 @functools.cache
 def urdf_dir() -> Path:
     """The folder with ``pedexo.urdf.xacro`` and ``config/*.yaml`` (installed or in the repo)."""
-    installed = Path(str(importlib.resources.files("pedexo.urdf_templates")))
-    if (installed / "pedexo.urdf.xacro").is_file():
+    try:  # installed: the repository's urdf/ ships as the package pedexo.urdf_templates
+        installed = Path(str(importlib.resources.files("pedexo.urdf_templates")))
+    except ModuleNotFoundError:  # running from a source tree that is not installed editable
+        installed = None
+    if installed is not None and (installed / "pedexo.urdf.xacro").is_file():
         return installed
-    repo = Path(__file__).resolve().parent.parent / "urdf"  # pragma: no cover - odd installs
-    return repo
+    return Path(__file__).resolve().parent.parent / "urdf"
 
 
 def xacro_entry_file() -> Path:
