@@ -109,6 +109,11 @@ def _directional(f, x: np.ndarray, d: np.ndarray, h: float = H) -> np.ndarray:
     return n * (np.asarray(f(x + h * e)) - np.asarray(f(x - h * e))) / (2 * h)
 
 
+def _speed(dq: np.ndarray) -> float:
+    """|dq|_∞, but not below 1e-8 rad/s: the floor of tolerances that scale with speed."""
+    return max(float(np.abs(dq).max()), 1e-8)
+
+
 def _close(actual, expected, tol: float, floor: float = 1.0) -> None:
     """|actual − expected| ≤ tol · max(|expected|_∞, floor), elementwise."""
     expected = np.asarray(expected, dtype=float)
@@ -223,7 +228,7 @@ def test_extended_state_pins_the_stance_foot_at_the_origin(age, q, dq):
 def test_mdot_minus_2c_is_skew_symmetric(age, q, dq):
     model = biped(age)
     M = model.M(q)
-    scale = np.abs(M).max() * np.abs(dq).max()
+    scale = np.abs(M).max() * _speed(dq)
     Mdot = _directional(model.M, q, dq)
     N = Mdot - 2 * model.C(q, dq)
     _close(N + N.T, np.zeros((5, 5)), 1e-7, floor=scale)
@@ -231,9 +236,7 @@ def test_mdot_minus_2c_is_skew_symmetric(age, q, dq):
     qe, dqe = model.extended_state(q, dq)
     Mdot_e = _directional(model.M_e, qe, dqe)
     N_e = Mdot_e - 2 * model.C_e(qe, dqe)
-    _close(
-        N_e + N_e.T, np.zeros((7, 7)), 1e-7, floor=np.abs(model.M_e(qe)).max() * np.abs(dqe).max()
-    )
+    _close(N_e + N_e.T, np.zeros((7, 7)), 1e-7, floor=np.abs(model.M_e(qe)).max() * _speed(dqe))
 
 
 @SETTINGS
@@ -248,13 +251,13 @@ def test_coriolis_term_follows_from_the_kinetic_energy(age, q, dq):
     Mdot = _directional(model.M, q, dq)
     dT_dq = _fd(lambda x: model.kinetic_energy(x, dq), q)
     expected = Mdot @ dq - dT_dq
-    _close(model.C(q, dq) @ dq, expected, 1e-7, floor=np.abs(M).max() * np.abs(dq).max() ** 2)
+    _close(model.C(q, dq) @ dq, expected, 1e-7, floor=np.abs(M).max() * _speed(dq) ** 2)
     # Extended model: same law with C_e.
     qe, dqe = model.extended_state(q, dq)
     Me = model.M_e(qe)
     Mdot_e = _directional(model.M_e, qe, dqe)
     dTe = _fd(lambda x: 0.5 * dqe @ model.M_e(x) @ dqe, qe)
-    floor = np.abs(Me).max() * np.abs(dqe).max() ** 2
+    floor = np.abs(Me).max() * _speed(dqe) ** 2
     _close(model.C_e(qe, dqe) @ dqe, Mdot_e @ dqe - dTe, 1e-7, floor=floor)
 
 
