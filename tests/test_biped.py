@@ -402,8 +402,9 @@ def test_swing_dynamics_equal_the_kkt_system(age, q, dq, u):
     _close(model.stance_force(q, dq, u), F, 1e-8)
     # The hip acceleration implied by the pinned model: d/dt (J_φ dq) = J_φ ddq + J̇_φ dq.
     ddq = model.forward_dynamics(q, dq, u)
-    hip_v = lambda s: model.hip(q + s * dq + 0.5 * s**2 * ddq, dq + s * ddq)[1]  # noqa: E731
-    _close((hip_v(H) - hip_v(-H)) / (2 * H), ddqe[:2], 1e-6)
+    hip_v = lambda s: model.hip(q + s * dq, dq + s * ddq)[1]  # noqa: E731
+    h = H / max(1.0, np.abs(dq).max(), np.sqrt(np.abs(ddq).max()))  # keep h² ddq² small
+    _close((hip_v(h) - hip_v(-h)) / (2 * h), ddqe[:2], 1e-6)
 
 
 # -- impact map (6) --------------------------------------------------------------------------
