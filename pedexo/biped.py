@@ -37,7 +37,7 @@ COORDINATES = ("torso_pitch", "stance_hip", "stance_knee", "swing_hip", "swing_k
 EXTENDED_COORDINATES = ("x_hip", "z_hip", *COORDINATES)
 ACTUATED = COORDINATES[1:]
 LEGS = ("left", "right")
-_XZ = np.array([0, 2])
+_XZ = slice(0, 3, 2)  # rows x and z of a 6-row Jacobian, components x and z of a 3-vector
 
 
 def sagittal_model(urdf: str) -> pin.Model:
@@ -109,6 +109,7 @@ class BipedModel:
 
     def __init__(self, model: pin.Model, *, stance_leg: str = "left", urdf: str | None = None):
         import pinocchio as pin
+        from scipy.linalg import lapack
 
         if stance_leg not in LEGS:
             raise InvalidInputError("stance_leg", stance_leg, "'left' or 'right'")
@@ -129,6 +130,9 @@ class BipedModel:
                 order.append(model.joints[model.getJointId(name)].idx_v)
         self._order = np.array(order)  # our extended index -> Pinocchio index
         self._identity = bool(np.all(self._order == np.arange(7)))
+        # Pinocchio columns of the pinned coordinates, and the index grid of a 7 × 7 matrix.
+        self._qcols = slice(2, 7) if self._identity else self._order[2:]
+        self._grid = np.ix_(self._order, self._order)
         self._stance_foot = model.getFrameId(f"{stance_leg}_foot")
         self._swing_foot = model.getFrameId(f"{swing_leg}_foot")
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -137,9 +141,10 @@ class BipedModel:
         self.g = float(-model.gravity.linear[2])
         self.total_mass = float(sum(i.mass for i in model.inertias))
         self._pin = pin
+        self._posv = lapack.dposv
         self._qz = np.zeros(7)
         self._zeros7 = np.zeros(7)
-        self._lower = np.tril_indices(7, -1)
+        self._relabel_index = np.array([0, 3, 4, 1, 2])
         self._Jphi_template = np.vstack([np.zeros((2, 5)), np.eye(5)])
         self._impulse_setup(pin)
 
@@ -182,7 +187,7 @@ class BipedModel:
         return x if self._identity else x[self._order]
 
     def _from_pin_matrix(self, A: np.ndarray) -> np.ndarray:
-        return A if self._identity else A[np.ix_(self._order, self._order)]
+        return A if self._identity else A[self._grid]
 
     @functools.cached_property
     def relabel_matrix(self) -> np.ndarray:
@@ -194,54 +199,56 @@ class BipedModel:
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
         """Apply Δ_q to pinned coordinates or velocities (..., 5)."""
-        return np.asarray(x, dtype=float)[..., [0, 3, 4, 1, 2]]
+        return np.asarray(x, dtype=float)[..., self._relabel_index]
 
-    def _prepare(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Kinematics at the hip-origin configuration; returns (q_e, J_φ (7 × 5)).
+    def _prepare(self, q: np.ndarray) -> np.ndarray:
+        """Kinematics at the hip-origin configuration; returns J_φ (7 × 5).
 
         M_e, C_e, G_e and the foot Jacobians do not depend on the hip position, so Pinocchio
-        runs at (0, 0, q); positions are shifted afterwards so that the stance foot is at 0.
+        runs at (0, 0, q); positions are shifted afterwards so that the stance foot is at 0
+        (:meth:`_extended_q`).
         """
         pin, model, data = self._pin, self.model, self.data
-        qz = self._qz
-        if self._identity:
-            qz[2:] = q
-        else:
-            qz[self._order[2:]] = q
-        pin.computeJointJacobians(model, data, qz)
-        pin.updateFramePlacement(model, data, self._stance_foot)
-        foot = data.oMf[self._stance_foot].translation
-        Jf = pin.getFrameJacobian(model, data, self._stance_foot, self._lwa)[_XZ]
-        if not self._identity:
-            Jf = Jf[:, self._order]
+        self._qz[self._qcols] = q
+        pin.computeJointJacobians(model, data, self._qz)
+        Jf = pin.getFrameJacobian(model, data, self._stance_foot, self._lwa)
+        Jphi = self._Jphi_template.copy()
+        Jphi[:2] = -Jf[_XZ, self._qcols]
+        return Jphi
+
+    def _extended_q(self, q: np.ndarray) -> np.ndarray:
+        """q_e (7,) of the prepared configuration q."""
+        foot = self._pin.updateFramePlacement(self.model, self.data, self._stance_foot).translation
         qe = np.empty(7)
         qe[0], qe[1] = -foot[0], -foot[2]
         qe[2:] = q
-        Jphi = self._Jphi_template.copy()
-        Jphi[:2] = -Jf[:, 2:]
-        return qe, Jphi
+        return qe
 
     def _mass_matrix_pin(self) -> np.ndarray:
-        """Symmetric M_e at the prepared configuration, our index order."""
-        Me = self._pin.crba(self.model, self.data, self._qz)
-        Me[self._lower] = Me.T[self._lower]
-        return self._from_pin_matrix(Me).copy()
+        """M_e at the prepared configuration, our index order.
+
+        Pinocchio's Python ``crba`` returns a symmetric copy (its binding fills the lower
+        triangle), so no symmetrisation or copy is needed here.
+        """
+        return self._from_pin_matrix(self._pin.crba(self.model, self.data, self._qz))
 
     def extended(self, q: np.ndarray) -> np.ndarray:
         """q_e (7,) of pinned q (5,): the hip position puts the stance foot at the origin [m]."""
-        return self._prepare(np.asarray(q, dtype=float))[0]
+        q = np.asarray(q, dtype=float)
+        self._prepare(q)
+        return self._extended_q(q)
 
     def extended_state(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q_e, dq_e) of the pinned state (q, dq)."""
-        qe, Jphi = self._prepare(np.asarray(q, dtype=float))
-        return qe, Jphi @ np.asarray(dq, dtype=float)
+        q = np.asarray(q, dtype=float)
+        Jphi = self._prepare(q)
+        return self._extended_q(q), Jphi @ np.asarray(dq, dtype=float)
 
     # -- extended model (11) ------------------------------------------------------------
     def M_e(self, qe: np.ndarray) -> np.ndarray:
         """Extended inertia matrix M_e(q_e) (7 × 7), symmetric [kg, kg·m, kg·m²]."""
         M = self._pin.crba(self.model, self.data, self._to_pin(np.asarray(qe, dtype=float)))
-        M[self._lower] = M.T[self._lower]
-        return self._from_pin_matrix(M.copy())
+        return self._from_pin_matrix(M)
 
     def C_e(self, qe: np.ndarray, dqe: np.ndarray) -> np.ndarray:
         """Extended Coriolis matrix C_e(q_e, dq_e) (7 × 7) with Ṁ_e − 2 C_e skew-symmetric."""
@@ -249,54 +256,50 @@ class BipedModel:
             self.model, self.data, self._to_pin(np.asarray(qe, float)),
             self._to_pin(np.asarray(dqe, float)),
         )
-        return self._from_pin_matrix(C.copy())
+        return self._from_pin_matrix(C)
 
     def G_e(self, qe: np.ndarray) -> np.ndarray:
         """Extended gravity vector G_e(q_e) (7,) [N, N·m]."""
         g = self._pin.computeGeneralizedGravity(
             self.model, self.data, self._to_pin(np.asarray(qe, float))
         )
-        return self._from_pin(g.copy())
+        return self._from_pin(g)
 
     # -- pinned swing-phase model (10) ---------------------------------------------------
     def M(self, q: np.ndarray) -> np.ndarray:
         """Inertia matrix M(q) (5 × 5) of the pinned model [kg·m²]."""
-        _, Jphi = self._prepare(np.asarray(q, dtype=float))
+        Jphi = self._prepare(np.asarray(q, dtype=float))
         return Jphi.T @ self._mass_matrix_pin() @ Jphi
 
     def _Jphi_dot(self, dqe_pin: np.ndarray) -> np.ndarray:
         """J̇_φ (7 × 5) at the prepared configuration."""
         pin = self._pin
         pin.computeJointJacobiansTimeVariation(self.model, self.data, self._qz, dqe_pin)
-        dJ = pin.getFrameJacobianTimeVariation(
-            self.model, self.data, self._stance_foot, self._lwa
-        )[_XZ]
-        if not self._identity:
-            dJ = dJ[:, self._order]
+        dJ = pin.getFrameJacobianTimeVariation(self.model, self.data, self._stance_foot, self._lwa)
         out = np.zeros((7, 5))
-        out[:2] = -dJ[:, 2:]
+        out[:2] = -dJ[_XZ, self._qcols]
         return out
 
     def C(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Coriolis matrix C(q, dq) (5 × 5) of the pinned model; Ṁ − 2C is skew-symmetric."""
-        _, Jphi = self._prepare(np.asarray(q, dtype=float))
+        Jphi = self._prepare(np.asarray(q, dtype=float))
         dqe_pin = self._to_pin(Jphi @ np.asarray(dq, dtype=float))
         Ce = self._from_pin_matrix(
-            self._pin.computeCoriolisMatrix(self.model, self.data, self._qz, dqe_pin).copy()
+            self._pin.computeCoriolisMatrix(self.model, self.data, self._qz, dqe_pin)
         )
         Me = self._mass_matrix_pin()
         return Jphi.T @ (Ce @ Jphi + Me @ self._Jphi_dot(dqe_pin))
 
     def G(self, q: np.ndarray) -> np.ndarray:
         """Gravity vector G(q) (5,) of the pinned model [N·m]."""
-        _, Jphi = self._prepare(np.asarray(q, dtype=float))
+        Jphi = self._prepare(np.asarray(q, dtype=float))
         g = self._pin.computeGeneralizedGravity(self.model, self.data, self._qz)
         return Jphi.T @ self._from_pin(g)
 
     def _swing_terms(self, q: np.ndarray, dq: np.ndarray):
         """(M, n = C dq + G, M_e, h_e, J_φ, J̇_φ dq) at the pinned state."""
         pin, model, data = self._pin, self.model, self.data
-        _, Jphi = self._prepare(q)
+        Jphi = self._prepare(q)
         dqe = Jphi @ dq
         vp = self._to_pin(dqe)
         Me = self._mass_matrix_pin()
@@ -317,7 +320,15 @@ class BipedModel:
         """ddq (5,) of the swing phase: M ddq + C dq + G = B u, with u (4,) [N·m]."""
         M, n, *_ = self._swing_terms(np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
         n[1:] -= u
-        return np.linalg.solve(M, -n)
+        return self._solve_spd(M, -n)
+
+    def _solve_spd(self, M: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """M⁻¹ b for the symmetric positive definite M, by LAPACK's Cholesky solver (posv
+        has a fraction of ``np.linalg.solve``'s call overhead on a 5 × 5 system)."""
+        _, x, info = self._posv(M, b)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"inertia matrix not positive definite (posv info {info})")
+        return x
 
     def stance_force(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Ground reaction on the stance foot (F_x, F_z) [N] during the swing phase."""
@@ -325,7 +336,7 @@ class BipedModel:
             np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
         )
         n[1:] -= u
-        ddqe = Jphi @ np.linalg.solve(M, -n) + ad
+        ddqe = Jphi @ self._solve_spd(M, -n) + ad
         return Me[:2] @ ddqe + he[:2]
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
@@ -339,21 +350,18 @@ class BipedModel:
         J = self._pin.getFrameJacobian(self.model, self.data, frame, self._lwa)[_XZ]
         return J if self._identity else J[:, self._order]
 
-    def _relative_xz(self, frame: int) -> np.ndarray:
-        """Frame position (x, z) relative to the stance foot at the prepared state [m]."""
-        self._pin.updateFramePlacement(self.model, self.data, frame)
-        p = self.data.oMf[frame].translation
-        foot = self.data.oMf[self._stance_foot].translation
-        return np.array([p[0] - foot[0], p[2] - foot[2]])
-
     def swing_foot(self, q: np.ndarray) -> np.ndarray:
         """Swing-foot position E(q) = (E_h, E_v) [m] relative to the stance foot."""
-        self._prepare(np.asarray(q, dtype=float))
-        return self._relative_xz(self._swing_foot)
+        pin, model, data = self._pin, self.model, self.data
+        self._qz[self._qcols] = np.asarray(q, dtype=float)
+        pin.forwardKinematics(model, data, self._qz)
+        p = pin.updateFramePlacement(model, data, self._swing_foot).translation
+        foot = pin.updateFramePlacement(model, data, self._stance_foot).translation
+        return np.array([p[0] - foot[0], p[2] - foot[2]])
 
     def swing_foot_jacobian(self, q: np.ndarray) -> np.ndarray:
         """∂E/∂q (2 × 5) of the pinned model."""
-        _, Jphi = self._prepare(np.asarray(q, dtype=float))
+        Jphi = self._prepare(np.asarray(q, dtype=float))
         return self._frame_jacobian(self._swing_foot) @ Jphi
 
     def swing_foot_velocity(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -362,18 +370,20 @@ class BipedModel:
 
     def hip(self, q: np.ndarray, dq: np.ndarray | None = None):
         """Hip position (x, z) [m]; with dq also its velocity (2,) [m/s]."""
-        qe, Jphi = self._prepare(np.asarray(q, dtype=float))
+        q = np.asarray(q, dtype=float)
+        Jphi = self._prepare(q)
+        hip = self._extended_q(q)[:2]
         if dq is None:
-            return qe[:2]
-        return qe[:2], Jphi[:2] @ np.asarray(dq, dtype=float)
+            return hip
+        return hip, Jphi[:2] @ np.asarray(dq, dtype=float)
 
     def phase_variable(self, q: np.ndarray) -> float:
         """θ = c q_e: horizontal hip position relative to the stance foot [m] (Section 5)."""
-        return float(self._prepare(np.asarray(q, dtype=float))[0][0])
+        return float(self.extended(q)[0])
 
     def phase_gradient(self, q: np.ndarray) -> np.ndarray:
         """∂θ/∂q (5,) [m/rad]."""
-        return self._prepare(np.asarray(q, dtype=float))[1][0].copy()
+        return self._prepare(np.asarray(q, dtype=float))[0]
 
     def center_of_mass(self, q: np.ndarray) -> np.ndarray:
         """Whole-body CoM (x, z) [m] relative to the stance foot."""
@@ -419,7 +429,7 @@ class BipedModel:
         """
         pin = self._pin
         q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
-        _, Jphi = self._prepare(q)
+        Jphi = self._prepare(q)
         J_trailing = self._frame_jacobian(self._stance_foot)
         vp = self._to_pin(Jphi @ dq)
         dq_after = pin.impulseDynamics(
