@@ -309,8 +309,9 @@ def test_rnea_derivatives_match_finite_differences_of_pinocchio(case, data):
     h = 1e-6
     dq = [pin.rnea(model, d, q + h * e, v, a) - pin.rnea(model, d, q - h * e, v, a) for e in eye]
     dv = [pin.rnea(model, d, q, v + h * e, a) - pin.rnea(model, d, q, v - h * e, a) for e in eye]
-    assert_close(J[:, :n], np.column_stack(dq) / (2 * h), rtol=1e-6)  # central differences: rounding ~ eps |tau| / h
-    assert_close(J[:, n : 2 * n], np.column_stack(dv) / (2 * h), rtol=1e-6)  # central differences: rounding ~ eps |tau| / h
+    # Central differences at h = 1e-6 round off near 1e-7 relative: compare at 1e-6.
+    assert_close(J[:, :n], np.column_stack(dq) / (2 * h), rtol=1e-6)
+    assert_close(J[:, n : 2 * n], np.column_stack(dv) / (2 * h), rtol=1e-6)
     assert_close(J[:, 2 * n :], _symmetric_crba(model, d, q))
 
 
