@@ -41,7 +41,9 @@ __all__ = [
     "LOOP_FOREVER",
     "LoopbackViewer",
     "animate",
+    "export_html",
     "export_html_trajectory",
+    "play",
     "play_trajectory",
 ]
 
@@ -407,3 +409,120 @@ def play_trajectory(
     if open_browser:
         webbrowser.open(viewer.url, new=2)
     return viewer
+
+
+# -- gaits and simulations ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Scene:
+    urdf: str
+    times: np.ndarray
+    q: np.ndarray
+    footprints: np.ndarray
+    ghost_q: np.ndarray
+
+
+def _scene(result: Any, steps: int) -> _Scene:
+    """World trajectories of a Gait (repeated ``steps`` times) or a Simulation, with the
+    footprints of every step and the normative reference (Schwartz et al.) as a ghost."""
+    from pedexo.gait import Gait
+    from pedexo.reference_gait import reference_gait
+    from pedexo.simulation import Simulation, _world, gait_world_trajectory
+
+    if isinstance(result, Gait):
+        model = result.model
+        times, q = gait_world_trajectory(result, steps)
+        lengths = np.full(steps, result.step_length)
+        legs = ("left", "right")
+        first = legs.index(model.stance_leg)
+        n = len(result.t)
+        pinned, stance, foot_x = [], [], []
+        for k in range(steps):
+            rows = slice(0, n if k == steps - 1 else n - 1)
+            ref = result.reference[rows]
+            pinned.append(np.column_stack([result.q[rows, 0], ref]))
+            stance += [legs[(first + k) % 2]] * len(ref)
+            foot_x.append(np.full(len(ref), k * result.step_length))
+        _, ghost = _world(
+            model, times, np.concatenate(pinned), np.array(stance), np.concatenate(foot_x)
+        )
+    elif isinstance(result, Simulation):
+        model = result.model
+        times, q = result.world_trajectory()
+        lengths = np.asarray(result.step_lengths)
+        keep = np.ones(len(result.t), dtype=bool)
+        keep[:-1] = np.diff(result.t) > 0
+        gait = result.gait
+        reference = reference_gait(gait.options.get("speed", "Free"))
+        s = np.clip([gait.phase(x) for x in result.q[keep]], 0.0, 1.0)
+        pinned = np.column_stack([result.q[keep, 0], reference.evaluate(s)])
+        foot_x = np.concatenate([[0.0], np.cumsum(lengths)])[result.step[keep]]
+        _, ghost = _world(model, times, pinned, result.stance_leg[keep], foot_x)
+    else:
+        raise InvalidInputError("result", type(result).__name__, "a pedexo Gait or Simulation")
+    steps_x = np.concatenate([[0.0], np.cumsum(lengths)])
+    footprints = np.column_stack([steps_x, np.zeros_like(steps_x)])
+    return _Scene(model.urdf, times, q, footprints, ghost)
+
+
+def _overlay_options(scene: _Scene, footprints: bool, ghost: bool, framerate: float | None):
+    return {
+        "footprints": scene.footprints if footprints else None,
+        "ghost_q": scene.ghost_q if ghost else None,
+        "framerate": framerate,
+    }
+
+
+def export_html(
+    result: Any,
+    path: str | os.PathLike[str],
+    *,
+    steps: int = 4,
+    footprints: bool = True,
+    ghost: bool = False,
+    framerate: float | None = 60.0,
+    title: str | None = None,
+) -> pathlib.Path:
+    """Write a self-contained page (offline, ``file://``) that plays a gait or simulation.
+
+    Args:
+        result: a :class:`~pedexo.Gait` (its step repeated ``steps`` times with alternating
+            legs) or a :class:`~pedexo.simulation.Simulation`.
+        path: the page to write (atomically).
+        footprints: mark the stance foot of every step.
+        ghost: overlay the normative reference gait (Schwartz et al. 2008) as a ghost.
+        framerate: animation frame rate [1/s]; ``None``: one frame per sample.
+    """
+    scene = _scene(result, steps)
+    return export_html_trajectory(
+        scene.urdf,
+        scene.times,
+        scene.q,
+        path,
+        title=title or f"pedexo: {type(result).__name__.lower()}",
+        **_overlay_options(scene, footprints, ghost, framerate),
+    )
+
+
+def play(
+    result: Any,
+    *,
+    steps: int = 4,
+    footprints: bool = True,
+    ghost: bool = False,
+    framerate: float | None = 60.0,
+    open_browser: bool = False,
+) -> LoopbackViewer:
+    """Play a gait or simulation live in the browser (server on 127.0.0.1; URL printed).
+
+    Returns the :class:`LoopbackViewer`; ``close()`` it (or leave the ``with`` block) when done.
+    """
+    scene = _scene(result, steps)
+    return play_trajectory(
+        scene.urdf,
+        scene.times,
+        scene.q,
+        open_browser=open_browser,
+        **_overlay_options(scene, footprints, ghost, framerate),
+    )
