@@ -151,6 +151,97 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load_result(path: str):
+    """A Gait (.json) or a Simulation (.npz) file."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() == ".npz":
+        from .simulation import Simulation
+
+        return Simulation.load(path)
+    from .gait import Gait
+
+    return Gait.load(path)
+
+
+def _controller(name: str, gait):
+    from .controllers import IOFL, PhasePD
+
+    return IOFL(gait, gait.model) if name == "iofl" else PhasePD(gait)
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .gait import Gait
+    from .reproduce import simulation_table
+    from .simulation import simulate
+
+    _check_writable(args.output)
+    gait = Gait.load(args.gait)
+    if args.duration <= 0:
+        from .errors import OutOfRangeError
+
+        raise OutOfRangeError("duration", args.duration, 0.0, None, "s")
+    sim = simulate(gait.model, gait, _controller(args.controller, gait), duration=args.duration)
+    print(simulation_table(sim))
+    if sim.outcome != "completed":
+        print(
+            f"simulation stopped at t = {sim.failure_time:.3f} s: {sim.outcome} "
+            f"({sim.failure_detail})",
+            file=sys.stderr,
+        )
+    if args.output not in (None, "-"):
+        sim.save(args.output)
+        print(f"wrote {args.output}", file=sys.stderr)
+    if args.plots:
+        from .plots import save_all_plots
+
+        for path in save_all_plots(sim, gait, args.plots).values():
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _cmd_stability(args: argparse.Namespace) -> int:
+    from .gait import Gait
+    from .reproduce import stability_table
+    from .stability import poincare_analysis
+
+    gait = Gait.load(args.gait)
+    result = poincare_analysis(gait.model, gait, _controller(args.controller, gait))
+    print(stability_table(result))
+    return 0
+
+
+def _cmd_play(args: argparse.Namespace) -> int:
+    from .playback import export_html, play
+
+    result = _load_result(args.result)
+    options = {"ghost": args.ghost, "footprints": not args.no_footprints}
+    if args.html:
+        path = export_html(result, args.html, **options)
+        print(f"wrote {path}", file=sys.stderr)
+        return 0
+    with play(result, **options) as viewer:
+        print(f"open {viewer.url} in a browser; press Ctrl+C to stop the server", file=sys.stderr)
+        try:
+            import time
+
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    result = reproduce(args.age, args.out, progress=lambda line: print(line, file=sys.stderr))
+    print(result.table)
+    total = sum(result.timings.values())
+    print(f"results in {result.out}/ ({total:.1f} s)", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of the ``pedexo`` command (all lengths in m, masses in kg, times in s)."""
     from . import __version__
@@ -197,6 +288,52 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-iter", type=int, help="IPOPT iteration limit (default 500)")
     p.add_argument("-o", "--output", help="gait file to write (JSON)")
     p.set_defaults(run=_cmd_optimize)
+
+    p = sub.add_parser(
+        "simulate",
+        help="closed-loop hybrid simulation of an optimized gait",
+        description="Simulate the exoskeleton walking with the phase-based PD law (eq. 18).",
+    )
+    p.add_argument("gait", help="gait file from 'pedexo optimize' (JSON)")
+    p.add_argument("--duration", type=_positive_float, default=5.0, help="[s] (default 5)")
+    p.add_argument(
+        "--controller",
+        choices=("pd", "iofl"),
+        default="pd",
+        help="phase-based PD (paper, default) or input-output linearization",
+    )
+    p.add_argument("-o", "--output", help="simulation file to write (NPZ)")
+    p.add_argument("--plots", metavar="DIR", help="write the PNG figures into DIR")
+    p.set_defaults(run=_cmd_simulate)
+
+    p = sub.add_parser(
+        "stability",
+        help="Poincaré fixed point and eigenvalues of the closed loop",
+        description="Poincaré return map on the impact surface: fixed point, eigenvalues.",
+    )
+    p.add_argument("gait", help="gait file from 'pedexo optimize' (JSON)")
+    p.add_argument("--controller", choices=("pd", "iofl"), default="pd")
+    p.set_defaults(run=_cmd_stability)
+
+    p = sub.add_parser(
+        "play",
+        help="watch a gait or simulation in the browser (meshcat)",
+        description="Play a gait (.json) or simulation (.npz): live on 127.0.0.1, or --html.",
+    )
+    p.add_argument("result", help="gait (.json) or simulation (.npz) file")
+    p.add_argument("--html", metavar="FILE", help="write a self-contained page instead")
+    p.add_argument("--ghost", action="store_true", help="overlay the normative reference gait")
+    p.add_argument("--no-footprints", action="store_true", help="do not mark the footprints")
+    p.set_defaults(run=_cmd_play)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="the whole pipeline on built-in defaults, beside the paper's numbers",
+        description="URDF, optimization, 5 s simulation, stability, plots, playback page.",
+    )
+    p.add_argument("--age", type=_positive_float, default=8.0, help="[yr], 6-11 (default 8)")
+    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.set_defaults(run=_cmd_reproduce)
     return parser
 
 
