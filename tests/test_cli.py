@@ -117,3 +117,27 @@ def test_optimize_failure_one_line_no_file(tmp_path):
     assert len(errors) == 1 and "Maximum_Iterations_Exceeded" in errors[0]
     assert "largest constraint violations" in errors[0] and "Traceback" not in result.stderr
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def gait_file(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gait") / "gait8.json"
+    assert main(["optimize", "--age", "8", "-o", str(out)]) == 0
+    return out
+
+
+def test_simulate_and_play_html(gait_file, tmp_path):
+    sim = tmp_path / "sim8.npz"
+    result = run("simulate", str(gait_file), "--duration", "1.5", "-o", str(sim))
+    assert result.returncode == 0, result.stderr
+    assert "simulated steady-state step period" in result.stdout and "0.538" in result.stdout
+    page = tmp_path / "gait8.html"
+    result = run("play", str(sim), "--html", str(page))
+    assert result.returncode == 0, result.stderr
+    assert page.stat().st_size > 500_000 and "<html" in page.read_text()[:2000].lower()
+
+
+def test_missing_gait_file_is_one_line(tmp_path):
+    result = run("simulate", str(tmp_path / "nope.json"))
+    assert result.returncode != 0 and len(result.stderr.strip().splitlines()) == 1
+    assert "cannot read" in result.stderr and "Traceback" not in result.stderr
