@@ -22,6 +22,7 @@ continuous.
 from __future__ import annotations
 
 import bisect
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -46,18 +47,24 @@ class Manifold:
 
     ``smooth=False``: the same cubic Hermite pieces as :meth:`pedexo.Gait.h` (knots at the
     gait's samples, values ``gait.h(s_k)`` and slopes ``gait.dh(s_k)``), C¹: d²h/ds² jumps at
-    the knots. ``smooth=True``: quintic Hermite pieces through the same values and slopes with
-    d²h/ds² at each knot the mean of the cubic's one-sided limits: C², so that a controller
-    feeding d²h/ds² forward (input–output linearization) has continuous torques; it departs
-    from the cubic by less than 1e-3 deg on the 8-year-old's gait. Outside [s_0, s_n] = [0, 1]
-    the manifold is extended linearly with its end slopes (quadratically with its end
-    curvatures when smooth).
+    the knots. ``smooth=True``: quintic Hermite pieces through the same values and slopes that
+    also match the second derivatives of the optimized motion, d²h/ds² = (q̈_a − h′ s̈)/ṡ²
+    (s̈ from θ̈ = ∇θ·q̈ + q̇ᵀ∇²θ q̇): C², so that a controller feeding d²h/ds² forward
+    (input–output linearization) has continuous torques, and on the samples it reproduces the
+    gait's accelerations (the cubic does not: near the step's start, where the samples are
+    dense and the motion changes fast, its curvature is off); it departs from the cubic by
+    about 1e-3 deg on the 8-year-old's gait. Outside [s_0, s_n] = [0, 1] the manifold is
+    extended by the end pieces' second-order Taylor polynomials (value, slope and curvature
+    continue; Gait.h extrapolates the cubic end pieces themselves, which differs by the cubic
+    term only). The closed loop visits both sides every step when its steps are longer than
+    the gait's (post-impact s < 0, pre-impact s > 1), and the paper's stiff PD law is
+    sensitive to this choice: a linear extension changes its periodic orbit.
 
     Attributes:
         knots: the knots s_k (n + 1,).
         coefficients: (n + 2, k + 1, 4) with k = 3 or 5: for the table entry
             i = bisect_right(knots, s), the coefficients of (d^k, ..., d, 1) per joint with
-            d = s − knots[max(i − 1, 0)]; entries 0 and n + 1 are the linear extensions.
+            d = s − knots[max(i − 1, 0)]; entries 0 and n + 1 are the quadratic extensions.
         smooth: which interpolation.
     """
 
@@ -69,7 +76,7 @@ class Manifold:
         values, slopes = gait.h(s), gait.dh(s)
         spline = CubicHermiteSpline(s, values, slopes)
         if smooth:
-            curvature = _manifold_curvature(spline)
+            curvature = _manifold_curvature(gait, slopes)
             spline = PPoly.from_bernstein_basis(
                 BPoly.from_derivatives(s, np.stack([values, slopes, curvature], axis=1))
             )
@@ -82,9 +89,9 @@ class Manifold:
         lo[0, k - 1], lo[0, k] = slopes[0], values[0]
         hi = np.zeros((1, k + 1, 4))
         hi[0, k - 1], hi[0, k] = slopes[-1], values[-1]
-        if smooth:  # keep C² across the ends: quadratic extensions
-            lo[0, k - 2] = 0.5 * spline(s[0], 2)
-            hi[0, k - 2] = 0.5 * spline(s[-1], 2)
+        # quadratic extensions: the end pieces' second-order Taylor polynomials (C² there)
+        lo[0, k - 2] = 0.5 * spline(s[0], 2)
+        hi[0, k - 2] = 0.5 * spline(s[-1], 2)
         self.coefficients = np.ascontiguousarray(np.concatenate([lo, inner, hi]))
         self.s_low, self.s_high = self._x[0], self._x[-1]
 
@@ -115,17 +122,26 @@ class Manifold:
         return np.array([self.evaluate(v)[0] for v in s.ravel()]).reshape(*s.shape, 4)
 
 
-def _manifold_curvature(spline) -> np.ndarray:
-    """d²h/ds² at the knots of a C¹ cubic spline: the mean of its one-sided limits (n, 4)."""
-    x = spline.x
-    left = np.empty((len(x), spline.c.shape[2]))
-    right = np.empty_like(left)
-    c = spline.c  # (4, n - 1, m): c[0] d³ + c[1] d² + c[2] d + c[3]
-    widths = np.diff(x)[:, None]
-    right[:-1] = 2.0 * c[1]
-    left[1:] = 6.0 * c[0] * widths + 2.0 * c[1]
-    left[0], right[-1] = right[0], left[-1]
-    return 0.5 * (left + right)
+def _manifold_curvature(gait: Gait, slopes: np.ndarray) -> np.ndarray:
+    """d²h/ds² at the gait's samples from its accelerations (n, 4).
+
+    q̇_a = h′ ṡ and q̈_a = h″ ṡ² + h′ s̈ give h″ = (q̈_a − h′ s̈)/ṡ², with ṡ = ∇θ·q̇/Δθ and
+    s̈ = (∇θ·q̈ + q̇ᵀ∇²θ q̇)/Δθ (the last term by central differences of ∇θ along q̇).
+    """
+    model = gait.model
+    low, high = gait.phase_range
+    span = high - low
+    out = np.empty_like(slopes)
+    eps = 1e-6
+    for k, (q, dq, ddq) in enumerate(zip(gait.q, gait.dq, gait.ddq)):
+        grad = model.phase_gradient(q)
+        curvature = (model.phase_gradient(q + eps * dq) - model.phase_gradient(q - eps * dq)) / (
+            2 * eps
+        )
+        s_dot = float(grad @ dq) / span
+        s_ddot = float(grad @ ddq + curvature @ dq) / span
+        out[k] = (ddq[1:] - slopes[k] * s_ddot) / s_dot**2
+    return out
 
 
 def _gain(name: str, value: Any, default: Any) -> np.ndarray:
@@ -224,27 +240,45 @@ class PhasePD(_ManifoldController):
         self._m = m
         self._w = np.zeros(2 * m + 10)
         self._knots = self.manifold._x
+        self._torque_state = self._make_fast()
 
-    def _torque_state(self, x: np.ndarray, theta: float, theta_dot: float) -> np.ndarray:
-        """u at the state x = (q, dq) (10,) with the phase θ and its rate θ̇ given."""
-        s = (theta - self.theta_min) / self._span
-        sd = theta_dot / self._span
-        knots = self._knots
-        i = bisect.bisect_right(knots, s)
-        d = s - knots[i - 1 if i > 0 else 0]
-        w = self._w
-        dd = d * d
+    def _make_fast(self) -> Callable[[np.ndarray, float, float], np.ndarray]:
+        """``_torque_state(x, θ, θ̇)``: u at the state x = (q, dq) (10,) with the phase θ and
+        its rate θ̇ given (a closure over the tables: the simulation's inner loop)."""
+        knots, w, W = self._knots, self._w, self._W
+        theta_min, span = self.theta_min, self._span
+        bisect_right = bisect.bisect_right
+        w_x = w[2 * self._m + 0 :]
+
         if self._m == 4:
-            w[0], w[1], w[2], w[3] = dd * d, dd, d, 1.0
-            w[4], w[5], w[6] = 3.0 * dd * sd, 2.0 * d * sd, sd
-            w[8:] = x
+
+            def fast(x: np.ndarray, theta: float, theta_dot: float) -> np.ndarray:
+                s = (theta - theta_min) / span
+                sd = theta_dot / span
+                i = bisect_right(knots, s)
+                d = s - knots[i - 1 if i > 0 else 0]
+                dd = d * d
+                w[0], w[1], w[2], w[3] = dd * d, dd, d, 1.0
+                w[4], w[5], w[6] = 3.0 * dd * sd, 2.0 * d * sd, sd
+                w_x[:] = x
+                return w @ W[i]
+
         else:
-            d3 = dd * d
-            w[0], w[1], w[2], w[3], w[4], w[5] = d3 * dd, dd * dd, d3, dd, d, 1.0
-            w[6], w[7], w[8] = 5.0 * dd * dd * sd, 4.0 * d3 * sd, 3.0 * dd * sd
-            w[9], w[10] = 2.0 * d * sd, sd
-            w[12:] = x
-        return w @ self._W[i]
+
+            def fast(x: np.ndarray, theta: float, theta_dot: float) -> np.ndarray:
+                s = (theta - theta_min) / span
+                sd = theta_dot / span
+                i = bisect_right(knots, s)
+                d = s - knots[i - 1 if i > 0 else 0]
+                dd = d * d
+                d3 = dd * d
+                w[0], w[1], w[2], w[3], w[4], w[5] = d3 * dd, dd * dd, d3, dd, d, 1.0
+                w[6], w[7], w[8] = 5.0 * dd * dd * sd, 4.0 * d3 * sd, 3.0 * dd * sd
+                w[9], w[10] = 2.0 * d * sd, sd
+                w_x[:] = x
+                return w @ W[i]
+
+        return fast
 
     def _torque(self, q, dq, theta: float, theta_dot: float) -> np.ndarray:
         return self._torque_state(np.concatenate((q, dq)), theta, theta_dot)

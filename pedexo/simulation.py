@@ -17,6 +17,15 @@ Samples (rows of :class:`Simulation`) are taken every ``sample_time`` (1 ms; the
 when a discrete controller runs) and at both sides of every impact and push, so that a step's
 rows run exactly from its post-impact state to its pre-impact state (equal times then appear
 twice, at the impact). Coordinates are the pinned ones, relabelled at each impact.
+
+Events, all located to 1e-13 s: the impact (E_v = 0 downwards with E_h > 0; the swing foot
+starts each step on the ground behind the stance foot, so there is no spurious impact at the
+step's start); scuffing (E_v < −``scuff_tolerance`` while E_h ≤ 0, or E_v < 0 as the foot
+passes the stance foot); a fall (|torso pitch| > ``fall_pitch``, hip height below
+``fall_height`` × leg length); the phase rate dθ/dt reaching ``min_phase_rate``; the stance
+foot's normal force reaching 0 or its force leaving the friction cone (episodes shorter than
+``contact_grace`` are tolerated and recorded). A controller is called at the integrator's
+stages, at event-location points and at the samples: it must be a function of the state.
 """
 
 from __future__ import annotations
@@ -59,8 +68,8 @@ OUTCOMES = {
     "fall": "torso pitch or hip height out of bounds",
     "scuffing": "swing foot below the ground (beyond the tolerance) before it is in front",
     "invalid_impact": "impact with F^N <= 0, |F^T| > mu F^N or a trailing foot not lifting",
-    "stance_liftoff": "stance-foot normal force <= 0 during the swing phase",
-    "stance_slip": "stance-foot force outside the friction cone during the swing phase",
+    "stance_liftoff": "stance-foot normal force <= 0 for longer than contact_grace",
+    "stance_slip": "stance-foot force outside the friction cone for longer than contact_grace",
     "phase_not_increasing": "phase rate d(theta)/dt <= 0",
     "push_contact": "the ground cannot supply the push's reaction impulse at the stance foot",
     "controller_error": "the controller raised an error (e.g. singular decoupling matrix)",
@@ -579,20 +588,24 @@ class _ClosedLoop:
         concatenate = np.concatenate
         loop = self
 
+        qz_q, v_root, v_q, tau_a = qz[2:], v[:2], v[2:], tau[3:]
+        negative = np.negative
+        cache = self.fsal_cache
+
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
-            qz[2:] = x[:5]
+            qz_q[:] = x[:5]
             dq = x[5:]
             J = cfj(pm, data, qz, stance, lwa)
             dyn._J = Jq = J[0:3:2, 2:]
             vh = Jq @ dq
-            v[:2] = -vh
-            v[2:] = dq
+            negative(vh, out=v_root)
+            v_q[:] = dq
             foot = oMf[stance].translation
             dyn.hip_height = -foot[2]
             theta_dot = -vh[0]
-            tau[3:] = torque(x, -foot[0], theta_dot)
+            tau_a[:] = torque(x, -foot[0], theta_dot)
             a = cd(pm, data, qz, v, tau, contacts, contact_datas, prox)
-            if loop.fsal_cache:
+            if cache:
                 loop._last = x
                 loop._last_phase_rate = theta_dot
             return concatenate((dq, a[2:]))
@@ -1557,22 +1570,30 @@ class Simulation:
         }
 
     def contact_margins(self, friction: float | None = None) -> dict[str, float]:
-        """Smallest stance normal force [N], friction margin μF_z − |F_x| [N], largest
-        |F_x|/F_z, smallest normal impulse [N·s] and impulse friction margin, smallest
-        trailing-foot lift-off velocity [m/s] over the run."""
+        """Stance-contact margins over the run.
+
+        Smallest stance normal force [N], smallest friction margin μF_z − |F_x| [N], largest
+        |F_x|/F_z over the samples that push (F_z > 0), the time with F_z ≤ 0 or outside the
+        cone [s] (from the samples), and over the impacts the smallest normal impulse [N·s],
+        impulse friction margin [N·s] and trailing-foot lift-off velocity [m/s].
+        """
         mu = float(
             self.inputs.get("options", {}).get("ground_friction", 0.6)
             if friction is None
             else friction
         )
-        fx, fz = self.stance_force[:, 0], self.stance_force[:, 1]
-        out = {
-            "min_normal_force": float(fz.min()) if len(fz) else math.nan,
-            "min_friction_margin": float(np.min(mu * fz - np.abs(fx))) if len(fz) else math.nan,
-            "max_friction_ratio": (
-                float(np.max(np.abs(fx) / np.maximum(fz, 1e-12))) if len(fz) else math.nan
-            ),
-        }
+        out: dict[str, float] = {}
+        if len(self.t):
+            fx, fz = self.stance_force[:, 0], self.stance_force[:, 1]
+            pushing = fz > 0
+            bad = ~pushing | (np.abs(fx) > mu * fz)
+            dt = np.diff(self.t)
+            out["min_normal_force"] = float(fz.min())
+            out["min_friction_margin"] = float(np.min(mu * fz - np.abs(fx)))
+            out["max_friction_ratio"] = (
+                float(np.max(np.abs(fx[pushing]) / fz[pushing])) if pushing.any() else math.inf
+            )
+            out["violation_time"] = float(np.sum(dt[bad[:-1]]))
         if len(self.impact_impulses):
             it, inn = self.impact_impulses[:, 0], self.impact_impulses[:, 1]
             out["min_impulse_normal"] = float(inn.min())

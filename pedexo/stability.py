@@ -237,8 +237,8 @@ def poincare_analysis(
     tol: float | None = None,
     max_iterations: int = 20,
     delta: float = 1e-5,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
     **sim_options: Any,
 ) -> PoincareResult:
     """Fixed point, Jacobian and eigenvalues of the Poincaré map of the closed loop on S.
@@ -252,7 +252,9 @@ def poincare_analysis(
             integration noise of the map (≈ 1e2–1e3 × rtol on the rates).
         delta: relative finite-difference step.
         rtol, atol: integrator tolerances of the map (tight: the Jacobian is a difference
-            quotient of it).
+            quotient of it). For the 8-year-old's gait under the paper's PD law the
+            eigenvalues agree to 1e-4 between rtol 1e-9 (≈ 17 s) and 1e-10 (≈ 24 s), and to
+            5e-4 at rtol 1e-8 with ``delta=1e-4`` (≈ 9 s).
         **sim_options: further options of :func:`pedexo.simulate` (saturation, friction,
             reflected inertia, a different ``ground_friction``...); the contact checks are off
             unless ``check_stance_force=True`` is given (the cycle's margins are reported in

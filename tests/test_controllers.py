@@ -54,19 +54,25 @@ def test_pd_matches_equation_18_with_the_gaits_spline(gait):
     model = gait.model
     pd = PhasePD(gait, P=[100.0, 200.0, 300.0, 400.0], D=[1.0, 2.0, 3.0, 4.0])
     low, high = gait.phase_range
-    for k in (0, 7, 30, len(gait.t) - 1):
+    outside = 0
+    for k in (0, 1, 7, 30, len(gait.t) - 2, len(gait.t) - 1):
         q, dq = _perturbed(gait, k, seed=k)
         s = (model.phase_variable(q) - low) / (high - low)
         s_dot = float(model.phase_gradient(q) @ dq) / (high - low)
         inside = min(max(s, 0.0), 1.0)
-        h = gait.h(inside) + gait.dh(inside) * (s - inside)  # linear extension outside [0, 1]
+        d = s - inside  # outside [0, 1]: second-order Taylor polynomial of the end piece
+        side = 1.0 if inside == 1.0 else 0.0
+        curvature = gait.d2h(inside - 1e-12) if side else gait.d2h(inside + 1e-12)
+        h = gait.h(inside) + gait.dh(inside) * d + 0.5 * curvature * d**2
         e = h - q[1:]
-        e_dot = gait.dh(inside) * s_dot - dq[1:]
+        e_dot = (gait.dh(inside) + curvature * d) * s_dot - dq[1:]
         expected = pd.P * e + pd.D * e_dot
         np.testing.assert_allclose(pd(q, dq), expected, rtol=1e-9, atol=1e-9)
         e2, e2_dot = pd.error(q, dq)
         np.testing.assert_allclose(e2, e, atol=1e-12)
         np.testing.assert_allclose(e2_dot, e_dot, atol=1e-10)
+        outside += not 0.0 <= s <= 1.0
+    assert outside >= 1  # the extension is exercised
 
 
 def test_pd_restores_towards_the_manifold(gait):
@@ -135,6 +141,14 @@ def test_iofl_imposes_the_linear_output_dynamics(gait, smooth):
         e, e_dot = io.error(q, dq)  # desired minus actual: y = −e, ẏ = −ė
         np.testing.assert_allclose(y_dot, -e_dot, rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(y_ddot, io.kp * e + io.kd * e_dot, rtol=2e-3, atol=2e-2)
+
+
+def test_iofl_on_the_gait_gives_the_optimized_torques(gait):
+    """On the optimized motion y = ẏ = 0, and IOFL's feedforward reproduces the optimizer's
+    torques (the smooth manifold carries the gait's accelerations)."""
+    io = IOFL(gait)
+    for k in range(0, len(gait.t), 4):
+        np.testing.assert_allclose(io(gait.q[k], gait.dq[k]), gait.u[k], rtol=1e-5, atol=1e-4)
 
 
 def test_iofl_decoupling_matrix_by_finite_differences(gait):

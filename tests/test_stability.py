@@ -165,6 +165,47 @@ def test_zero_dynamics_recursion_on_the_manifold():
     assert abs(zeta[1] - zeta[0]) > 1e-3  # the perturbation is visible
 
 
+def test_paper_pd_gait_eigenvalue_matches_the_simulated_convergence():
+    """The default PD closed loop: stable fixed point; a perturbed run converges to its period
+    with successive deviations shrinking by the dominant (real) eigenvalue."""
+    gait = _gait8()
+    model = gait.model
+    result = poincare_analysis(model, gait, rtol=1e-8, atol=1e-10, delta=1e-4)
+    lam = result.eigenvalues[0]
+    assert abs(lam.imag) < 1e-6 and result.stable
+    assert abs(result.eigenvalues[1]) < 0.5 * abs(lam)  # a clear dominant mode
+    x_plus = result.post_impact_state
+    ratios = []
+    for scale in (1.001, 0.999):  # the mean of ± perturbations cancels the quadratic term
+        sim = simulate(
+            model,
+            gait,
+            duration=8 * result.step_period,
+            q0=x_plus[:5],
+            dq0=scale * x_plus[5:],
+            check_stance_force=False,
+            rtol=1e-9,
+            atol=1e-11,
+        )
+        deviation = sim.step_periods - result.step_period
+        assert np.all(np.abs(deviation[:7]) > 1e-5)
+        ratios.append(deviation[3:7] / deviation[2:6])
+    np.testing.assert_allclose(np.mean(ratios, axis=0), lam.real, atol=5e-3)
+    # without the perturbation the fixed point repeats itself
+    same = simulate(
+        model,
+        gait,
+        duration=1.5 * result.step_period,
+        q0=x_plus[:5],
+        dq0=x_plus[5:],
+        check_stance_force=False,
+        rtol=1e-10,
+        atol=1e-12,
+    )
+    assert same.step_periods[0] == pytest.approx(result.step_period, abs=1e-6)
+    np.testing.assert_allclose(same.pre_impact_states[0], result.fixed_point, atol=1e-5)
+
+
 def test_poincare_rejects_time_dependent_options():
     gait = _gait8()
     for option in ({"control_rate": 1000.0}, {"push": (1.0, 5.0)}):
