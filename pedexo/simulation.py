@@ -494,7 +494,14 @@ class _SolveIvp:
             times = [te[0] if len(te) else np.inf for te in result.t_events]
             event = int(np.argmin(times))
             t_stop = float(times[event])
-            # solve_ivp also fires when g reaches 0 from above; keep only real crossings
+            # the root is within a few ulps on either side: step past the crossing, as the
+            # hybrid loop expects the event function to be negative at the event
+            # (solve_ivp ends at the root: its last interpolant is extended by up to 1e-9 s)
+            limit = t_stop + 1e-9
+            step = 4 * np.finfo(float).eps * max(1.0, abs(t_stop))
+            while t_stop < limit and observe(t_stop, result.sol(t_stop))[event] >= 0:
+                t_stop = min(limit, t_stop + step)
+                step *= 2
         x_stop = result.sol(t_stop) if event >= 0 else result.y[:, -1]
         lo = bisect.bisect_left(grid, t0)
         hi = bisect.bisect_left(grid, t_stop)

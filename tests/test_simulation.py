@@ -355,6 +355,33 @@ def test_a_large_backward_push_fails_and_a_small_one_is_absorbed(gait):
     )
 
 
+def test_contact_episodes_are_where_the_force_leaves_the_cone(gait):
+    """Tolerated episodes: the sampled force is outside the cone inside each episode, the
+    backends agree on them, and a lasting one is the failure."""
+    model = gait.model
+    runs = [
+        simulate(model, gait, duration=1.2, sample_time=2e-4, **kw)
+        for kw in ({}, {"integrator": "DOP853", "rtol": 1e-8, "atol": 1e-10})
+    ]
+    a, b = (r.contact_episodes for r in runs)
+    assert len(a) == len(b) >= 2
+    for ea, eb in zip(a, b):
+        assert ea["kind"] == eb["kind"]
+        assert ea["start"] == pytest.approx(eb["start"], abs=1e-4)
+        assert ea["end"] == pytest.approx(eb["end"], abs=1e-4)
+    sim = runs[1]
+    fx, fz = sim.stance_force.T
+    outside = {"stance_slip": np.abs(fx) > 0.6 * fz, "stance_liftoff": fz <= 0}
+    for ep in sim.contact_episodes:
+        inside = (sim.t > ep["start"] + 1e-6) & (sim.t < ep["end"] - 1e-6)
+        assert inside.any() and np.all(outside[ep["kind"]][inside])
+        assert ep["end"] - ep["start"] < 0.01  # shorter than the grace
+    strict = simulate(model, gait, duration=1.2, contact_grace=1e-3)
+    assert strict.outcome in {"stance_slip", "stance_liftoff"}
+    first = min(e["start"] for e in a if e["end"] - e["start"] > 1e-3)
+    assert strict.failure_time == pytest.approx(first + 1e-3, abs=1e-4)
+
+
 def test_walking_backwards_is_reported_at_once(gait):
     sim = simulate(gait.model, gait, dq0=-gait.dq[0], duration=1.0)
     assert sim.outcome == "phase_not_increasing"
