@@ -283,6 +283,25 @@ class PhasePD(_ManifoldController):
     def _torque(self, q, dq, theta: float, theta_dot: float) -> np.ndarray:
         return self._torque_state(np.concatenate((q, dq)), theta, theta_dot)
 
+    def _torque_batch(
+        self,
+        X: np.ndarray,
+        theta: np.ndarray,
+        theta_dot: np.ndarray,
+    ) -> np.ndarray:
+        """u (n, 4) at the states X (n, 10) with their phases θ and rates θ̇ (n,)."""
+        s = (theta - self.theta_min) / self._span
+        sd = theta_dot / self._span
+        i = np.searchsorted(self.manifold.knots, s, side="right")
+        d = s - self.manifold.knots[np.maximum(i - 1, 0)]
+        m = self._m
+        powers = np.arange(m - 1, -1, -1)
+        value = d[:, None] ** powers
+        rate = np.zeros_like(value)
+        rate[:, :-1] = powers[:-1] * d[:, None] ** (powers[:-1] - 1) * sd[:, None]
+        w = np.hstack([value, rate, X])
+        return np.einsum("nk,nkj->nj", w, self._W[i])
+
     def describe(self) -> dict[str, Any]:
         """Name and gains, JSON-ready."""
         return {

@@ -581,7 +581,8 @@ class _ClosedLoop:
             and not options.saturate
         ):
             self.rhs = self._fused_rhs()
-            self.outputs = self._fused_outputs()
+            if hasattr(controller, "_torque_batch"):
+                self.batch_outputs = self._fused_outputs()
 
     def _fused_rhs(self) -> Callable[[float, np.ndarray], np.ndarray]:
         """:meth:`rhs` for the common case (continuous PD-like controller, ideal actuators)
@@ -619,30 +620,41 @@ class _ClosedLoop:
 
         return rhs
 
-    def _fused_outputs(self) -> Callable[[np.ndarray], tuple[np.ndarray, tuple[float, float]]]:
-        """:meth:`outputs` for the case of :meth:`_fused_rhs`."""
+    def _fused_outputs(self) -> Callable[[list, list], tuple[np.ndarray, np.ndarray]]:
+        """:meth:`batch_outputs` for the case of :meth:`_fused_rhs`: the phase of every
+        sample, the PD torques of all samples at once, then the contact forces."""
         dyn = self.dyn
         pm, data, stance, lwa = dyn.pin_model, dyn.data, dyn._stance, dyn._lwa
         cfj, cd, oMf = dyn._cfj, dyn._cd, dyn._oMf
         qz, v, tau = dyn._qz, dyn._v, dyn._tau
+        qz_q, v_root, v_q, tau_a = qz[2:], v[:2], v[2:], tau[3:]
         contacts, contact_datas, prox = dyn._contacts, dyn._contact_datas, dyn._prox
         contact = dyn._contact_data
-        torque = self._fast
-        loop = self
+        batch = self.controller._torque_batch
 
-        def outputs(x: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
-            qz[2:] = x[:5]
-            dq = x[5:]
-            J = cfj(pm, data, qz, stance, lwa)
-            vh = J[0:3:2, 2:] @ dq
-            v[:2] = -vh
-            v[2:] = dq
-            u = torque(x, -oMf[stance].translation[0], -vh[0])
-            tau[3:] = u
-            cd(pm, data, qz, v, tau, contacts, contact_datas, prox)
-            f = contact.contact_force.linear
-            loop._last = None
-            return u, (f[0], f[2])
+        def outputs(xs: list, holds: list) -> tuple[np.ndarray, np.ndarray]:
+            n = len(xs)
+            X = np.array(xs, dtype=float).reshape(n, 10)
+            theta, vh = np.empty(n), np.empty((n, 2))
+            for k in range(n):
+                x = X[k]
+                qz_q[:] = x[:5]
+                J = cfj(pm, data, qz, stance, lwa)
+                vh[k] = J[0:3:2, 2:] @ x[5:]
+                theta[k] = -oMf[stance].translation[0]
+            U = batch(X, theta, -vh[:, 0])
+            F = np.empty((n, 2))
+            for k in range(n):
+                x = X[k]
+                qz_q[:] = x[:5]
+                np.negative(vh[k], out=v_root)
+                v_q[:] = x[5:]
+                tau_a[:] = U[k]
+                cd(pm, data, qz, v, tau, contacts, contact_datas, prox)
+                f = contact.contact_force.linear
+                F[k, 0], F[k, 1] = f[0], f[2]
+            self._last = None
+            return U, F
 
         return outputs
 
@@ -720,14 +732,26 @@ class _ClosedLoop:
         self._last = None
         return list(g)
 
-    def outputs(self, x: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
-        """(u (4,), stance force (F_x, F_z)) at x."""
+    def outputs(
+        self,
+        x: np.ndarray,
+        u: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[float, float]]:
+        """(u (4,), stance force (F_x, F_z)) at x; ``u``: the held torques, if any."""
         dyn = self.dyn
         theta, theta_dot = dyn.set_state(x[:5], x[5:])
-        u = self.torque(x, theta, theta_dot)
+        if u is None:
+            u = self.command(x, theta, theta_dot)
         dyn.acceleration(self.joint_torque(x, u))
         self._last = None
         return u, dyn.contact_force()
+
+    def batch_outputs(self, xs: list, holds: list) -> tuple[np.ndarray, np.ndarray]:
+        """Torques (n, 4) and stance forces (n, 2) of the samples (held torques or None)."""
+        U, F = np.empty((len(xs), 4)), np.empty((len(xs), 2))
+        for k, (x, hold) in enumerate(zip(xs, holds)):
+            U[k], F[k] = self.outputs(x, hold)
+        return U, F
 
     def control_update(self, x: np.ndarray) -> None:
         theta, theta_dot = self.dyn.set_state(x[:5], x[5:])
@@ -999,12 +1023,10 @@ def _run(
     episodes: dict[int, dict] = {}  # event index -> open violation episode
     kinds = {5: "stance_liftoff", 6: "stance_slip"}
 
-    def emit(t, x):
-        u, f = loop.outputs(x)
+    def emit(t, x):  # torques and forces of the samples are computed at the end
         rec.t.append(t)
         rec.x.append(x)  # fresh arrays from the integrator, never written again
-        rec.u.append(u)
-        rec.force.append(f)
+        rec.u.append(loop.u_hold if discrete else None)
         rec.step.append(state["step"])
 
     def fail(t, x, outcome, detail):
@@ -1052,7 +1074,7 @@ def _run(
             loop.control_update(x)
             tick = 1
         if not check(t, x, "at the start"):
-            return _finish(rec, integ)
+            return _finish(rec, integ, loop)
         while True:
             seg_end = t_end
             if discrete:
@@ -1164,11 +1186,12 @@ def _run(
                 tick += 1
     except _StopError as stop:
         fail(integ.t, x, stop.outcome, stop.detail)
-    return _finish(rec, integ)
+    return _finish(rec, integ, loop)
 
 
-def _finish(rec: _Record, integ) -> _Record:
+def _finish(rec: _Record, integ, loop: _ClosedLoop) -> _Record:
     rec.stats = {"steps": integ.steps, "rejected": integ.rejected, "evaluations": integ.evaluations}
+    rec.u, rec.force = loop.batch_outputs(rec.x, rec.u)
     return rec
 
 
@@ -1275,8 +1298,8 @@ def _make_simulation(rec: _Record, model, gait, controller, options: _Options) -
         t=np.array(rec.t, dtype=float),
         q=x[:, :5].copy(),
         dq=x[:, 5:].copy(),
-        u=np.array(rec.u, dtype=float).reshape(n, 4),
-        stance_force=np.array(rec.force, dtype=float).reshape(n, 2),
+        u=np.asarray(rec.u, dtype=float).reshape(n, 4),
+        stance_force=np.asarray(rec.force, dtype=float).reshape(n, 2),
         stance_leg=stance,
         step=step,
         impact_times=t_imp,

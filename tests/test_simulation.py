@@ -180,6 +180,12 @@ def test_fast_path_equals_a_plain_callable(gait):
     b = simulate(gait.model, gait, lambda q, dq: pd(q, dq), duration=1.0, check_stance_force=False)
     np.testing.assert_allclose(a.q, b.q, atol=1e-10)
     np.testing.assert_allclose(a.u, b.u, atol=1e-7)
+    np.testing.assert_allclose(a.stance_force, b.stance_force, atol=1e-6)
+    k = len(a.t) // 3
+    np.testing.assert_allclose(a.u[k], pd(a.q[k], a.dq[k]), atol=1e-9)
+    np.testing.assert_allclose(
+        a.stance_force[k], gait.model.stance_force(a.q[k], a.dq[k], a.u[k]), atol=1e-6
+    )
     assert a.inputs["controller"]["name"] == "pd"
 
 
