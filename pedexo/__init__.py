@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from .biped import BipedModel, Impact
 from .child import Child
+from .controllers import IOFL, PhasePD
 from .errors import InvalidInputError, OutOfRangeError, PedexoError, SolverError
 from .exoskeleton import (
     Actuator,
@@ -22,25 +23,46 @@ from .gait import Gait
 from .gait_optimization import GaitOptions, optimize_gait
 from .reference_gait import SPEEDS, ReferenceGait, reference_gait
 from .rigid_body import RigidPart, combine
+from .simulation import Simulation, simulate
 from .spatiotemporal import Spatiotemporal, spatiotemporal
+from .stability import PoincareResult, poincare_analysis
 from .urdf import build_urdf, xacro_args
 
 __version__ = "0.1.0"
 
+
+def play(result, **options):
+    """Play a gait or simulation live in the browser; see :func:`pedexo.playback.play`."""
+    from .playback import play as _play
+
+    return _play(result, **options)
+
+
+def export_html(result, path, **options):
+    """Write a self-contained playback page; see :func:`pedexo.playback.export_html`."""
+    from .playback import export_html as _export_html
+
+    return _export_html(result, path, **options)
+
+
 __all__ = [
-    "SPEEDS",
     "Actuator",
     "BipedModel",
     "Child",
     "FrameFit",
     "Gait",
     "GaitOptions",
+    "IOFL",
     "Impact",
     "InvalidInputError",
     "OutOfRangeError",
     "PedexoError",
+    "PhasePD",
+    "PoincareResult",
     "ReferenceGait",
     "RigidPart",
+    "SPEEDS",
+    "Simulation",
     "SolverError",
     "Spatiotemporal",
     "__version__",
@@ -49,9 +71,13 @@ __all__ = [
     "combine",
     "combined_links",
     "exoskeleton_components",
+    "export_html",
     "fit_exoskeleton",
     "optimize_gait",
+    "play",
+    "poincare_analysis",
     "reference_gait",
+    "simulate",
     "spatiotemporal",
     "thigh_subassembly",
     "xacro_args",

@@ -109,11 +109,30 @@ def optimization_cases() -> list[Case]:
              "(build + solve + open-loop check)")]
 
 
+def simulation_cases() -> list[Case]:
+    import pedexo
+    from pedexo.gait_optimization import optimize_gait
+    from pedexo.simulation import simulate
+
+    child = pedexo.Child.from_age(8)
+    fit = pedexo.fit_exoskeleton(child)
+    model = pedexo.BipedModel.from_child(child, fit)
+    gait = optimize_gait(model, child, fit=fit)
+    return [
+        (
+            "simulate: 5 s, paper's PD, 8-year-old",
+            lambda: simulate(model, gait, duration=5.0, check_stance_force=False),
+            "<= 0.25 s",
+        )
+    ]
+
+
 SECTIONS: dict[str, Callable[[], list[Case]]] = {
     "urdf": urdf_cases,
     "dynamics": dynamics_cases,
     "casadi": casadi_cases,
     "optimize": optimization_cases,
+    "simulate": simulation_cases,
 }
 
 
