@@ -46,13 +46,14 @@ def export_html(result, path, **options):
 
 
 __all__ = [
+    "IOFL",
+    "SPEEDS",
     "Actuator",
     "BipedModel",
     "Child",
     "FrameFit",
     "Gait",
     "GaitOptions",
-    "IOFL",
     "Impact",
     "InvalidInputError",
     "OutOfRangeError",
@@ -61,7 +62,6 @@ __all__ = [
     "PoincareResult",
     "ReferenceGait",
     "RigidPart",
-    "SPEEDS",
     "Simulation",
     "SolverError",
     "Spatiotemporal",

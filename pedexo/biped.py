@@ -58,9 +58,7 @@ def sagittal_model(urdf: str) -> pin.Model:
         ("root_pitch", pin.JointModelRY()),
     ):
         joint = base.addJoint(joint, joint_model, pin.SE3.Identity(), name)
-    frame = base.addFrame(
-        pin.Frame("root", joint, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
-    )
+    frame = base.addFrame(pin.Frame("root", joint, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     model = pin.appendModel(base, fixed, frame, pin.SE3.Identity())
     model.name = fixed.name
     return model
@@ -253,7 +251,9 @@ class BipedModel:
     def C_e(self, qe: np.ndarray, dqe: np.ndarray) -> np.ndarray:
         """Extended Coriolis matrix C_e(q_e, dq_e) (7 × 7) with Ṁ_e − 2 C_e skew-symmetric."""
         C = self._pin.computeCoriolisMatrix(
-            self.model, self.data, self._to_pin(np.asarray(qe, float)),
+            self.model,
+            self.data,
+            self._to_pin(np.asarray(qe, float)),
             self._to_pin(np.asarray(dqe, float)),
         )
         return self._from_pin_matrix(C)
@@ -307,9 +307,7 @@ class BipedModel:
         # Drift of the stance-foot constraint, J̇_φ dq = (-J̇_f dq_e, 0): the foot's classical
         # acceleration at zero joint acceleration.
         pin.forwardKinematics(model, data, self._qz, vp, self._zeros7)
-        drift = pin.getFrameClassicalAcceleration(
-            model, data, self._stance_foot, self._lwa
-        ).linear
+        drift = pin.getFrameClassicalAcceleration(model, data, self._stance_foot, self._lwa).linear
         ad = np.zeros(7)
         ad[0], ad[1] = -drift[0], -drift[2]
         M = Jphi.T @ Me @ Jphi
@@ -395,8 +393,9 @@ class BipedModel:
         """Kinetic energy [J]."""
         qe, dqe = self.extended_state(q, dq)
         pin = self._pin
-        return float(pin.computeKineticEnergy(self.model, self.data, self._to_pin(qe),
-                                              self._to_pin(dqe)))
+        return float(
+            pin.computeKineticEnergy(self.model, self.data, self._to_pin(qe), self._to_pin(dqe))
+        )
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Potential energy m g z_CoM [J], zero at the stance-foot height."""
@@ -433,7 +432,13 @@ class BipedModel:
         J_trailing = self._frame_jacobian(self._stance_foot)
         vp = self._to_pin(Jphi @ dq)
         dq_after = pin.impulseDynamics(
-            self.model, self.data, self._qz, vp, self._contacts, self._contact_datas, 0.0,
+            self.model,
+            self.data,
+            self._qz,
+            vp,
+            self._contacts,
+            self._contact_datas,
+            0.0,
             self._prox,
         )
         force = self._contact_datas[0].contact_force.linear

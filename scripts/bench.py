@@ -103,10 +103,17 @@ def optimization_cases() -> list[Case]:
     solve = statistics.median(r.stats["solve_time"] for r in runs)
     build = statistics.median(r.stats["build_time"] for r in runs)
     iterations = statistics.median(r.stats["iterations"] for r in runs)
-    print(f"{'optimize: 8-year-old default, IPOPT solve (5 runs)':56s} {_format(solve):>11s}"
-          f"  <= 1.0 s   ({iterations:.0f} iterations; NLP build {_format(build).strip()})")
-    return [("optimize: optimize_gait end to end", lambda: optimize_gait(model, child, fit=fit),
-             "(build + solve + open-loop check)")]
+    print(
+        f"{'optimize: 8-year-old default, IPOPT solve (5 runs)':56s} {_format(solve):>11s}"
+        f"  <= 1.0 s   ({iterations:.0f} iterations; NLP build {_format(build).strip()})"
+    )
+    return [
+        (
+            "optimize: optimize_gait end to end",
+            lambda: optimize_gait(model, child, fit=fit),
+            "(build + solve + open-loop check)",
+        )
+    ]
 
 
 def simulation_cases() -> list[Case]:
