@@ -21,12 +21,10 @@ Scene layout (meshcat paths below the visualizer's root, ``/meshcat`` by default
 
 from __future__ import annotations
 
-import contextlib
 import html as _html
 import math
 import os
 import pathlib
-import tempfile
 import webbrowser
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -34,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from pedexo._files import write_atomic
 from pedexo._meshcat_server import LoopbackViewer
 from pedexo.errors import InvalidInputError, OutOfRangeError
 
@@ -366,18 +365,7 @@ def export_html_trajectory(
         animate(viewer.visualizer, urdf, times, q, **options)
         page = viewer.visualizer.static_html()
     page = page.replace("<title>MeshCat</title>", f"<title>{_html.escape(title)}</title>", 1)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(page)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    write_atomic(out, lambda stream: stream.write(page))
     return out
 
 

@@ -36,12 +36,16 @@ def _pyplot():
 
 def _save(fig, path: str | Path) -> Path:
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    tmp.replace(path)
-    _pyplot().close(fig)
-    return path
+    from ._files import write_atomic
+
+    try:
+        return write_atomic(
+            path,
+            lambda stream: fig.savefig(stream, format="png", dpi=110, bbox_inches="tight"),
+            binary=True,
+        )
+    finally:
+        _pyplot().close(fig)
 
 
 def plot_reference_gait(reference: ReferenceGait, path: str | Path) -> Path:

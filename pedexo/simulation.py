@@ -34,7 +34,6 @@ import bisect
 import json
 import math
 import os
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._files import write_atomic
 from .errors import InvalidInputError, OutOfRangeError, PedexoError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -1725,18 +1725,7 @@ class Simulation:
         if self.model is not None and self.model.urdf is not None:
             arrays["model_urdf"] = np.array(self.model.urdf)
             arrays["model_stance_leg"] = np.array(self.model.stance_leg)
-        directory = target.parent if str(target.parent) else Path(".")
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-        except OSError as error:
-            raise PedexoError(f"cannot write {target}: {error.strerror or error}") from None
-        try:
-            with os.fdopen(fd, "wb") as stream:
-                np.savez_compressed(stream, **arrays)
-            os.replace(tmp, target)
-        except OSError as error:
-            Path(tmp).unlink(missing_ok=True)
-            raise PedexoError(f"cannot write {target}: {error.strerror or error}") from None
+        write_atomic(target, lambda stream: np.savez_compressed(stream, **arrays), binary=True)
         return target
 
     @classmethod

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-import tempfile
 import threading
 from pathlib import Path
 
 from ._config import xacro_entry_file
+from ._files import write_atomic
 from .child import Child
 from .errors import PedexoError
 from .exoskeleton import FrameFit, fit_exoskeleton
@@ -65,17 +65,4 @@ def build_urdf(child: Child, fit: FrameFit | None = None, *, exo: bool = True) -
 
 def write_text_atomic(text: str, path: str | os.PathLike[str]) -> Path:
     """Write ``text`` to ``path`` through a temporary file and a rename (no half-written file)."""
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    except OSError as error:
-        raise PedexoError(f"cannot write {target}: {error.strerror or error}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(tmp, target)
-    except OSError as error:
-        Path(tmp).unlink(missing_ok=True)
-        raise PedexoError(f"cannot write {target}: {error.strerror or error}") from None
-    return target
+    return write_atomic(path, lambda stream: stream.write(text))

@@ -22,6 +22,17 @@ def planar_model(urdf: str):
     return sagittal_model(urdf)
 
 
+@functools.cache
+def default_gait(age: float = 8):
+    """The default optimized gait of the average child of ``age`` (built once per session)."""
+    from pedexo.biped import BipedModel
+    from pedexo.gait_optimization import optimize_gait
+
+    child = pedexo.Child.from_age(age)
+    fit = pedexo.fit_exoskeleton(child)
+    return optimize_gait(BipedModel.from_child(child, fit), child, fit=fit)
+
+
 @pytest.fixture(scope="session")
 def child8() -> pedexo.Child:
     return pedexo.Child.from_age(8)

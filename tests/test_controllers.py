@@ -7,24 +7,17 @@ differences through BipedModel.forward_dynamics (a second dynamics implementatio
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
-import pedexo
 from pedexo.controllers import IOFL, PAPER_D, PAPER_P, Manifold, PhasePD
 from pedexo.errors import InvalidInputError, PedexoError
 
+from .conftest import default_gait
 
-@functools.cache
+
 def _gait8():
-    from pedexo.biped import BipedModel
-    from pedexo.gait_optimization import optimize_gait
-
-    child = pedexo.Child.from_age(8)
-    fit = pedexo.fit_exoskeleton(child)
-    return optimize_gait(BipedModel.from_child(child, fit), child, fit=fit)
+    return default_gait(8)
 
 
 @pytest.fixture(scope="module")

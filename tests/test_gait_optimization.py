@@ -11,6 +11,8 @@ from pedexo.gait import Gait
 from pedexo.gait_optimization import GaitOptions, optimize_gait
 from pedexo.spatiotemporal import spatiotemporal
 
+from .conftest import default_gait
+
 
 @pytest.fixture(scope="module")
 def setup8():
@@ -20,9 +22,8 @@ def setup8():
 
 
 @pytest.fixture(scope="module")
-def gait8(setup8) -> Gait:
-    child, fit, model = setup8
-    return optimize_gait(model, child, fit=fit)
+def gait8() -> Gait:
+    return default_gait(8)
 
 
 def test_step_inside_table5_bounds(gait8, setup8):

@@ -26,17 +26,13 @@ from pedexo.simulation import (
     simulate,
 )
 
+from .conftest import default_gait
+
 FAILURES = set(OUTCOMES) - {"completed"}
 
 
-@functools.cache
 def _gait8():
-    from pedexo.biped import BipedModel
-    from pedexo.gait_optimization import optimize_gait
-
-    child = pedexo.Child.from_age(8)
-    fit = pedexo.fit_exoskeleton(child)
-    return optimize_gait(BipedModel.from_child(child, fit), child, fit=fit)
+    return default_gait(8)
 
 
 @functools.cache

@@ -14,7 +14,6 @@ import json
 import numpy as np
 import pytest
 
-import pedexo
 from pedexo.controllers import IOFL
 from pedexo.errors import InvalidInputError, SolverError
 from pedexo.simulation import simulate
@@ -25,15 +24,11 @@ from pedexo.stability import (
     zero_dynamics_eigenvalue,
 )
 
+from .conftest import default_gait
 
-@functools.cache
+
 def _gait8():
-    from pedexo.biped import BipedModel
-    from pedexo.gait_optimization import optimize_gait
-
-    child = pedexo.Child.from_age(8)
-    fit = pedexo.fit_exoskeleton(child)
-    return optimize_gait(BipedModel.from_child(child, fit), child, fit=fit)
+    return default_gait(8)
 
 
 @functools.cache
