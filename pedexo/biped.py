@@ -271,24 +271,26 @@ class BipedModel:
         Jphi = self._prepare(np.asarray(q, dtype=float))
         return Jphi.T @ self._mass_matrix_pin() @ Jphi
 
-    def _Jphi_dot(self, dqe_pin: np.ndarray) -> np.ndarray:
-        """J̇_φ (7 × 5) at the prepared configuration."""
-        pin = self._pin
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, self._qz, dqe_pin)
-        dJ = pin.getFrameJacobianTimeVariation(self.model, self.data, self._stance_foot, self._lwa)
-        out = np.zeros((7, 5))
-        out[:2] = -dJ[_XZ, self._qcols]
-        return out
-
     def C(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Coriolis matrix C(q, dq) (5 × 5) of the pinned model; Ṁ − 2C is skew-symmetric."""
-        Jphi = self._prepare(np.asarray(q, dtype=float))
-        dqe_pin = self._to_pin(Jphi @ np.asarray(dq, dtype=float))
-        Ce = self._from_pin_matrix(
-            self._pin.computeCoriolisMatrix(self.model, self.data, self._qz, dqe_pin)
-        )
+        pin, model, data = self._pin, self.model, self.data
+        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+        self._qz[self._qcols] = q
+        # J and J̇ of the stance foot in one pass: neither depends on the hip position or on
+        # its rates (translations rotate nothing), so the joint rates alone are enough here.
+        rates = np.zeros(7)
+        rates[self._qcols] = dq
+        pin.computeJointJacobiansTimeVariation(model, data, self._qz, rates)
+        Jf = pin.getFrameJacobian(model, data, self._stance_foot, self._lwa)
+        dJf = pin.getFrameJacobianTimeVariation(model, data, self._stance_foot, self._lwa)
+        Jphi = self._Jphi_template.copy()
+        Jphi[:2] = -Jf[_XZ, self._qcols]
+        Jphi_dot = np.zeros((7, 5))
+        Jphi_dot[:2] = -dJf[_XZ, self._qcols]
+        dqe_pin = self._to_pin(Jphi @ dq)
+        Ce = self._from_pin_matrix(pin.computeCoriolisMatrix(model, data, self._qz, dqe_pin))
         Me = self._mass_matrix_pin()
-        return Jphi.T @ (Ce @ Jphi + Me @ self._Jphi_dot(dqe_pin))
+        return Jphi.T @ (Ce @ Jphi + Me @ Jphi_dot)
 
     def G(self, q: np.ndarray) -> np.ndarray:
         """Gravity vector G(q) (5,) of the pinned model [N·m]."""
