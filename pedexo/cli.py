@@ -181,7 +181,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from .errors import OutOfRangeError
 
         raise OutOfRangeError("duration", args.duration, 0.0, None, "s")
-    sim = simulate(gait.model, gait, _controller(args.controller, gait), duration=args.duration)
+    sim = simulate(
+        gait.model,
+        gait,
+        _controller(args.controller, gait),
+        duration=args.duration,
+        ground_friction=args.ground_friction,
+        check_stance_force=not args.no_contact_check,
+    )
     print(simulation_table(sim))
     if sim.outcome != "completed":
         print(
@@ -304,6 +311,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("-o", "--output", help="simulation file to write (NPZ)")
     p.add_argument("--plots", metavar="DIR", help="write the PNG figures into DIR")
+    p.add_argument(
+        "--ground-friction",
+        type=_positive_float,
+        default=0.6,
+        metavar="MU",
+        help="friction coefficient of the stance-foot check (default 0.6)",
+    )
+    p.add_argument(
+        "--no-contact-check",
+        action="store_true",
+        help="do not stop on stance-foot lift-off or slip (the paper's simulation)",
+    )
     p.set_defaults(run=_cmd_simulate)
 
     p = sub.add_parser(
