@@ -132,7 +132,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from .gait_optimization import optimize_gait
     from .report import gait_results_table
 
+    from .reference_gait import reference_gait
+
     _check_writable(args.output)
+    reference_gait(args.speed)  # an unknown speed group fails before any output
     child, fit = _child_and_fit(args)
     model = BipedModel.from_child(child, fit)
     print(f"optimizing one step of {child.describe()}; {fit.describe()}", file=sys.stderr)

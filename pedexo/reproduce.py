@@ -255,8 +255,14 @@ def reproduce(
     from .spatiotemporal import spatiotemporal
     from .urdf import build_urdf, write_text_atomic
 
+    child = Child.from_age(age)  # bad input fails before anything is written
     result = ReproduceResult(out=Path(out))
-    result.out.mkdir(parents=True, exist_ok=True)
+    try:
+        result.out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        from .errors import PedexoError
+
+        raise PedexoError(f"cannot create {out}: {error.strerror or error}") from None
     tag = f"{age:g}".replace(".", "_")
     clock = time.perf_counter()
 
@@ -266,7 +272,6 @@ def reproduce(
         result.timings[name] = now - clock
         clock = now
 
-    child = Child.from_age(age)
     fit = fit_exoskeleton(child, snap_to_hole=False)
     progress(
         f"[1/7] child and frame: {child.describe()}; {fit.describe()} "
