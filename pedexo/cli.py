@@ -130,9 +130,8 @@ def _check_writable(path: str | None) -> None:
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from .biped import BipedModel
     from .gait_optimization import optimize_gait
-    from .report import gait_results_table
-
     from .reference_gait import reference_gait
+    from .report import gait_results_table
 
     _check_writable(args.output)
     reference_gait(args.speed)  # an unknown speed group fails before any output
