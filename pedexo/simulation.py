@@ -894,34 +894,49 @@ def simulate(
     return _make_simulation(record, model, gait, loop.controller, loop.options)
 
 
+def simulation_defaults() -> dict[str, Any]:
+    """The keyword options of :func:`simulate` with their default values."""
+    import inspect
+
+    return {
+        name: p.default
+        for name, p in inspect.signature(simulate).parameters.items()
+        if p.kind is inspect.Parameter.KEYWORD_ONLY
+    }
+
+
 def _setup(
     model: BipedModel,
     gait: Gait,
-    controller=None,
-    duration: float = 5.0,
+    controller,
+    duration: float,
     *,
-    q0=None,
-    dq0=None,
-    control_rate=None,
-    saturate: bool = False,
-    friction: bool = False,
-    reflected_inertia: bool = False,
-    push=None,
-    ground_friction: float = 0.6,
-    fall_pitch: float = 1.0,
-    fall_height: float = 0.6,
-    scuff_tolerance: float = 0.005,
-    min_phase_rate: float = 0.0,
-    check_stance_force: bool = True,
-    contact_grace: float = 0.01,
-    sample_time: float = 1e-3,
-    integrator: str = "dopri5",
-    rtol: float = 1e-4,
-    atol: float = 1e-6,
-    max_step: float = 0.01,
-    max_steps: int | None = None,
+    q0,
+    dq0,
+    control_rate,
+    saturate: bool,
+    friction: bool,
+    reflected_inertia: bool,
+    push,
+    ground_friction: float,
+    fall_pitch: float,
+    fall_height: float,
+    scuff_tolerance: float,
+    min_phase_rate: float,
+    check_stance_force: bool,
+    contact_grace: float,
+    sample_time: float,
+    integrator: str,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    max_steps: int | None,
 ) -> tuple[_ClosedLoop, np.ndarray]:
-    """Validated options, the closed loop and the initial state of :func:`simulate`."""
+    """Validated options, the closed loop and the initial state of :func:`simulate`.
+
+    Every option is required here: the defaults live in :func:`simulate`'s signature only
+    (:func:`simulation_defaults` gives them to other callers).
+    """
     from .controllers import PhasePD
 
     duration = OutOfRangeError.check("duration", float(duration), 0.0, 3600.0, "s")

@@ -264,7 +264,7 @@ def poincare_analysis(
     Raises:
         SolverError: the map fails (fall, no impact) or Newton does not converge.
     """
-    from .simulation import _impact, _make_simulation, _run, _setup
+    from .simulation import _impact, _make_simulation, _run, _setup, simulation_defaults
 
     for name in ("control_rate", "push", "q0", "dq0", "duration", "max_steps"):
         if sim_options.get(name) is not None:
@@ -273,7 +273,8 @@ def poincare_analysis(
             )
     sim_options.setdefault("check_stance_force", False)
     max_time = 3.0 * gait.step_period
-    loop, x_start = _setup(model, gait, controller, max_time, rtol=rtol, atol=atol, **sim_options)
+    options = {**simulation_defaults(), "rtol": rtol, "atol": atol, **sim_options}
+    loop, x_start = _setup(model, gait, controller, max_time, **options)
 
     def run_step(x_plus: np.ndarray, record: bool = False):
         rec = _run(loop, x_plus, 0.0, max_time, max_impacts=1, record_samples=record)

@@ -222,12 +222,8 @@ def test_model_structure():
     assert (dyn.nq, dyn.nv) == (7, 7)
 
 
-@SETTINGS
-@given(data=st.data())
-def test_dynamics_match_pinocchio(case, data):
-    model, dyn = case
-    q, v, a = states(data.draw, model)
-    d = model.createData()
+def _assert_dynamics_match(model, dyn, d, q, v, a) -> None:
+    """CasADi rnea, M, nle, g, CoM and energies equal Pinocchio's at (q, v, a)."""
     assert_close(dyn.rnea(q, v, a), pin.rnea(model, d, q, v, a))
     assert_close(dyn.mass_matrix(q), _symmetric_crba(model, d, q))
     assert_close(dyn.nonlinear_effects(q, v), pin.nonLinearEffects(model, d, q, v))
@@ -235,6 +231,15 @@ def test_dynamics_match_pinocchio(case, data):
     assert_close(dyn.center_of_mass(q), pin.centerOfMass(model, d, q))
     assert_close(dyn.kinetic_energy(q, v), pin.computeKineticEnergy(model, d, q, v))
     assert_close(dyn.potential_energy(q), pin.computePotentialEnergy(model, d, q))
+
+
+@SETTINGS
+@given(data=st.data())
+def test_dynamics_match_pinocchio(case, data):
+    model, dyn = case
+    q, v, a = states(data.draw, model)
+    d = model.createData()
+    _assert_dynamics_match(model, dyn, d, q, v, a)
 
 
 @SETTINGS
@@ -368,13 +373,7 @@ def test_fitted_model_matches_pinocchio(fitted, data):
     assert model.nq == 7
     q, v, a = states(data.draw, model)
     d = model.createData()
-    assert_close(dyn.rnea(q, v, a), pin.rnea(model, d, q, v, a))
-    assert_close(dyn.mass_matrix(q), _symmetric_crba(model, d, q))
-    assert_close(dyn.nonlinear_effects(q, v), pin.nonLinearEffects(model, d, q, v))
-    assert_close(dyn.gravity(q), pin.computeGeneralizedGravity(model, d, q))
-    assert_close(dyn.center_of_mass(q), pin.centerOfMass(model, d, q))
-    assert_close(dyn.kinetic_energy(q, v), pin.computeKineticEnergy(model, d, q, v))
-    assert_close(dyn.potential_energy(q), pin.computePotentialEnergy(model, d, q))
+    _assert_dynamics_match(model, dyn, d, q, v, a)
     pin.forwardKinematics(model, d, q, v)
     pin.updateFramePlacements(model, d)
     qs = ca.SX.sym("q", model.nq)
