@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .report import JOINTS
+
 if TYPE_CHECKING:  # pragma: no cover
     from .gait import Gait
     from .reference_gait import ReferenceGait
@@ -21,8 +23,6 @@ __all__ = [
     "plot_torques",
     "save_all_plots",
 ]
-
-JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee")
 
 
 def _pyplot():

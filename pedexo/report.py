@@ -77,11 +77,24 @@ def parameter_tables(child: Child, fit: FrameFit) -> str:
 JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee")
 
 
-def gait_results_table(gait) -> str:
-    """An optimized gait's figures beside the paper's (Section 6) and the actuator ratings."""
+def peak_rating_note(peak: float) -> str:
+    """Whether a peak torque [N·m] is within the actuator's peak rating (Section 2.2)."""
     from .exoskeleton import actuator
 
-    act = actuator()
+    rating = actuator().peak_torque
+    return f"{'within' if peak <= rating else 'EXCEEDS'} actuator peak {rating:g}"
+
+
+def continuous_rating_note(rms: float) -> str:
+    """Whether an RMS torque [N·m] is within the actuator's continuous rating."""
+    from .exoskeleton import actuator
+
+    rating = actuator().continuous_torque
+    return f"{'within' if rms <= rating else 'EXCEEDS'} continuous {rating:g}"
+
+
+def gait_results_table(gait) -> str:
+    """An optimized gait's figures beside the paper's (Section 6) and the actuator ratings."""
     low, high = gait.bounds["step_period"]
     t5 = gait.bounds.get("table5", {})
     rows: list[list[object]] = [
@@ -105,24 +118,10 @@ def gait_results_table(gait) -> str:
     for i, name in enumerate(JOINTS):
         rows.append([f"RMS to reference, {name} (deg)", float(rms[i]), None, ""])
     for i, name in enumerate(JOINTS):
-        verdict = "within" if peak[i] <= act.peak_torque else "EXCEEDS"
-        rows.append(
-            [
-                f"peak torque, {name} (N m)",
-                float(peak[i]),
-                None,
-                f"{verdict} actuator peak {act.peak_torque:g}",
-            ]
-        )
+        rows.append([f"peak torque, {name} (N m)", float(peak[i]), None, peak_rating_note(peak[i])])
     for i, name in enumerate(JOINTS):
-        verdict = "within" if rms_u[i] <= act.continuous_torque else "EXCEEDS"
         rows.append(
-            [
-                f"RMS torque, {name} (N m)",
-                float(rms_u[i]),
-                None,
-                f"{verdict} continuous {act.continuous_torque:g}",
-            ]
+            [f"RMS torque, {name} (N m)", float(rms_u[i]), None, continuous_rating_note(rms_u[i])]
         )
     margins = gait.contact_margins()
     rows += [

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .report import format_table
+from .report import JOINTS, continuous_rating_note, format_table, peak_rating_note
 
 __all__ = ["PAPER", "ReproduceResult", "reproduce"]
 
@@ -43,7 +43,6 @@ PAPER: dict[str, Any] = {
     "rms_reference_deg": (1.42, 1.07, 1.10, 0.77),
     "rms_optimized_deg": (1.30, 2.35, 1.05, 2.95),
 }
-JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee")
 
 
 @dataclass
@@ -80,7 +79,6 @@ def _diff(value: float, paper: float | None) -> str:
 
 def section6_rows(gait, sim, stability, *, paper: bool = True) -> list[list[object]]:
     """Rows of the optimized and simulated gait beside Section 6 (``paper``: 8-year-old)."""
-    from .exoskeleton import actuator
 
     rows: list[list[object]] = []
     p8 = paper
@@ -132,27 +130,12 @@ def section6_rows(gait, sim, stability, *, paper: bool = True) -> list[list[obje
             ]
         )
         rows.append(["Poincaré |eigenvalues| (largest 3)", None, top, ""])
-    act = actuator()
     torques = sim.torque_summary()
     for i, joint in enumerate(JOINTS):
         peak, rms = float(torques["peak"][i]), float(torques["rms"][i])
-        verdict = "within" if peak <= act.peak_torque else "EXCEEDS"
+        rows.append([f"peak torque, {joint} (N m)", None, peak, peak_rating_note(peak)])
         rows.append(
-            [
-                f"peak torque, {joint} (N m)",
-                None,
-                peak,
-                f"{verdict} actuator peak {act.peak_torque:g}",
-            ]
-        )
-        verdict = "within" if rms <= act.continuous_torque else "EXCEEDS"
-        rows.append(
-            [
-                f"RMS torque (steady state), {joint} (N m)",
-                None,
-                rms,
-                f"{verdict} continuous {act.continuous_torque:g}",
-            ]
+            [f"RMS torque (steady state), {joint} (N m)", None, rms, continuous_rating_note(rms)]
         )
     contact = metrics.get("contact", {})
     for key, label in (
