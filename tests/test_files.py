@@ -97,6 +97,9 @@ def test_signals_during_the_optimization_exit_cleanly(tmp_path, sig, code, word)
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+        # a shell's background job inherits SIGINT ignored (POSIX), and pedexo rightly keeps
+        # an ignored SIGINT ignored: give the child the disposition of an interactive run
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60
     seen = ""
