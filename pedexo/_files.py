@@ -139,7 +139,8 @@ class StagedFolder:
         parent = t.parent if str(t.parent) else Path(".")
         try:
             parent.mkdir(parents=True, exist_ok=True)
-            self.path = Path(tempfile.mkdtemp(prefix=f".{t.name}.staging-", dir=parent))
+            staging = tempfile.mkdtemp(prefix=f".{t.name}.staging-", dir=parent)
+            self.path = Path(staging).absolute()  # writers may hand back absolute paths
         except OSError as error:
             raise PedexoError(f"cannot create {t}: {error.strerror or error}") from None
 
@@ -161,7 +162,7 @@ class StagedFolder:
 
     def final(self, staged: Path) -> Path:
         """Where a file of the temporary folder will be after :meth:`commit`."""
-        return self.target / staged.relative_to(self.path)
+        return self.target / Path(staged).absolute().relative_to(self.path)
 
     def commit(self, inputs: dict[str, Any], version: str) -> Path:
         """Write the manifest and move the folder into place; returns ``target``."""

@@ -84,6 +84,19 @@ def test_staged_folder_is_all_or_nothing(tmp_path):
         StagedFolder(tmp_path / "mine")
 
 
+def test_staged_folder_relative_to_the_working_directory(tmp_path, monkeypatch):
+    """``pedexo reproduce`` writes into ``results/`` of the working directory: files named by
+    relative or absolute paths both land there (the playback page's writer returns absolute)."""
+    monkeypatch.chdir(tmp_path)
+    with StagedFolder("results") as stage:
+        relative = write_text_atomic("r", stage.path / "r.txt")
+        absolute = write_text_atomic("a", (stage.path / "a.txt").absolute())
+        finals = [stage.final(relative), stage.final(absolute)]
+        stage.commit({}, "test")
+    assert [p.read_text() for p in finals] == ["r", "a"]
+    assert finals[1].resolve() == (tmp_path / "results" / "a.txt").resolve()
+
+
 @pytest.mark.parametrize(
     ("sig", "code", "word"),
     [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
