@@ -26,9 +26,11 @@ import numpy as np
 import pytest
 
 from pedexo.errors import InvalidInputError, OutOfRangeError
+from pedexo.viz.offline import OfflineWindow, offline_visualizer
 from pedexo.viz.playback import (
     LOOP_FOREVER,
     LoopbackViewer,
+    animate,
     export_html_trajectory,
     play_trajectory,
 )
@@ -365,6 +367,28 @@ def test_export_writes_a_self_contained_page(exported):
     assert 500_000 < size < 5_000_000, size  # the viewer JS is ~0.85 MB; frames add a bit
     # atomic write: no temporary file left next to it
     assert sorted(p.name for p in path.parent.iterdir()) == ["gait.html"]
+
+
+def test_offline_page_is_the_servers_page(real_urdf, monkeypatch):
+    """The page is written without a server (pedexo.viz.offline): it must be the page meshcat's
+    own server makes of the same scene, byte for byte (meshcat names objects by time-based
+    UUIDs, drawn here from the same sequence for both)."""
+    import uuid
+
+    import meshcat.geometry
+
+    t, q = _walk(real_urdf, n=9)
+
+    def scene(vis):
+        names = iter(uuid.UUID(int=i) for i in range(1, 100_000))
+        monkeypatch.setattr(meshcat.geometry.uuid, "uuid1", lambda: next(names))
+        animate(vis, real_urdf, t, q, footprints=[(0.45, 0.0)])
+        return vis.static_html()
+
+    page = scene(offline_visualizer())
+    with LoopbackViewer() as viewer:
+        served = scene(viewer.visualizer)
+    assert page == served and len(page) > len(OfflineWindow().get_scene()) + 10_000
 
 
 def test_failed_export_leaves_existing_file_untouched(tmp_path):
