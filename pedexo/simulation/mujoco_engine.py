@@ -307,30 +307,34 @@ class MujocoWalker:
             return gap
         return gap + self.rocker_radius * (self.foot_pitch(stance) - self.foot_pitch(swing))
 
+    def contacts(self) -> tuple[dict[str, np.ndarray], dict[str, bool]]:
+        """(ground force on each foot in world axes (x, z) [N], which feet touch the ground),
+        from one pass over the active contacts."""
+        forces = {leg: np.zeros(2) for leg in LEGS}
+        touching = {leg: False for leg in LEGS}
+        d, f6 = self.d, self._f6
+        n = d.ncon
+        if n == 0:
+            return forces, touching
+        con = d.contact  # arrays over the contacts: no per-contact Python object
+        frames, dist = con.frame, con.dist
+        for i, pair in enumerate(con.geom.tolist()):
+            for leg, g in self.foot_geom.items():
+                if g in pair:
+                    mujoco.mj_contactForce(self.m, d, i, f6)
+                    world = frames[i].reshape(3, 3).T @ f6[:3]
+                    # the contact frame's normal points from geom1 to geom2: force on geom2
+                    forces[leg] += (1.0 if pair[1] == g else -1.0) * world[[0, 2]]
+                    touching[leg] = touching[leg] or bool(dist[i] < 0)
+        return forces, touching
+
     def foot_forces(self) -> dict[str, np.ndarray]:
         """Ground force on each foot in world axes (x, z) [N]."""
-        out = {leg: np.zeros(2) for leg in LEGS}
-        d, f6 = self.d, self._f6
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for leg, g in self.foot_geom.items():
-                if g in (c.geom1, c.geom2):
-                    mujoco.mj_contactForce(self.m, d, i, f6)
-                    world = c.frame.reshape(3, 3).T @ f6[:3]
-                    # the contact frame's normal points from geom1 to geom2: force on geom2
-                    out[leg] += (1.0 if c.geom2 == g else -1.0) * world[[0, 2]]
-        return out
+        return self.contacts()[0]
 
     def touching(self) -> dict[str, bool]:
         """Which feet touch the ground."""
-        out = {leg: False for leg in LEGS}
-        d = self.d
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for leg, g in self.foot_geom.items():
-                if g in (c.geom1, c.geom2) and c.dist < 0:
-                    out[leg] = True
-        return out
+        return self.contacts()[1]
 
     def foot_speed(self, leg: str) -> float:
         """Horizontal speed of the foot frame [m/s]."""
@@ -460,11 +464,11 @@ def _walk(
             d.qfrc_applied[np.concatenate([dof[stance], dof[swing]])] = tau
             mujoco.mj_step(m, d)
             t = float(d.time)
-            touching = w.touching()
-            mean["sum"] += w.foot_forces()[stance]
+            forces, touching = w.contacts()
+            mean["sum"] += forces[stance]
             mean["n"] += 1
             if landing is not None:
-                landing["impulse"] += w.foot_forces()[stance] * TIMESTEP
+                landing["impulse"] += forces[stance] * TIMESTEP
                 if not touching[swing]:
                     landing["trailing_off"] = True
                 if t - landing["time"] >= 0.02:
@@ -510,10 +514,10 @@ def _walk(
                     break
             else:
                 flight_since = None
-            v = w.foot_speed(stance)
-            f = w.foot_forces()[stance]
+            f = forces[stance]  # the state has not moved since the contacts were read
             on_edge = f[1] > 0 and abs(f[0]) >= 0.98 * o.ground_friction * f[1]
-            if touching[stance] and abs(v) > SLIP_SPEED and on_edge:
+            v = w.foot_speed(stance) if touching[stance] and on_edge else 0.0
+            if abs(v) > SLIP_SPEED:
                 slip_since = t if slip_since is None else slip_since
                 if t - slip_since > SLIP_TIME:
                     detail = f"{stance} foot sliding at {v:.3f} m/s since {slip_since:.4f} s"
