@@ -22,7 +22,7 @@ import numpy as np
 from scipy.integrate import trapezoid
 
 from ..fitting import actuator
-from .schwartz import read_schwartz_csv
+from .schwartz import schwartz_curve
 
 __all__ = ["MotorBudget", "assistance_share", "normative_moments"]
 
@@ -51,17 +51,12 @@ class MotorBudget:
 
 def normative_moments(speed: str = "Free") -> dict[str, dict[str, float]]:
     """Schwartz's normative sagittal moments [N·m/kg]: ``{"stance_hip": {"peak", "rms"}, ...}``
-    (stance: cycle [0, 0.5], swing: [0.5, 1]; RMS over that half)."""
-    rows = [r for r in read_schwartz_csv("joint_moments.csv") if r["speed"] == speed]
+    (stance: cycle [0, 0.5], swing: [0.5, 1]; RMS over that half; the sagittal knee block of
+    the file, see :func:`~pedexo.gait.schwartz.schwartz_curve`)."""
     out: dict[str, dict[str, float]] = {}
     for joint, variable in _MOMENTS.items():
-        data = np.array(
-            sorted(
-                (float(r["gait_cycle"]), float(r["mean"]))
-                for r in rows
-                if r["variable"] == variable
-            )
-        )
+        curve = schwartz_curve("joint_moments.csv", variable, speed)
+        data = np.column_stack([curve.cycle, curve.mean])
         for half, keep in (("stance", data[:, 0] <= 0.5), ("swing", data[:, 0] >= 0.5)):
             c, m = data[keep, 0], data[keep, 1]
             out[f"{half}_{joint}"] = {

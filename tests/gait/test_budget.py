@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import csv
+import io
+from importlib.resources import files
+
 import numpy as np
 import pytest
 
@@ -27,3 +31,19 @@ def test_share_respects_the_limits():
     assert np.all(np.abs(s["exo_power"]) <= b.power + 1e-9)
     assert np.all(s["exo_cycle_rms"] <= b.continuous + 1e-9)
     assert np.allclose(s["exo"] + s["child"], u)
+
+
+def test_normative_rms_uses_the_sagittal_knee_block_only():
+    """The RMS over each half is that of the file's first knee block (the second one, the
+    frontal moment, must not be mixed in)."""
+    text = files("pedexo.data").joinpath("schwartz2008", "joint_moments.csv").read_text()
+    rows = [
+        r
+        for r in csv.DictReader(io.StringIO(text))
+        if r["variable"] == "Knee Ext/Flexion" and r["speed"] == "Free"
+    ][:51]
+    c = np.array([float(r["gait_cycle"]) for r in rows])
+    m = np.array([float(r["mean"]) for r in rows])
+    stance = c <= 0.5
+    rms = np.sqrt(np.trapezoid(m[stance] ** 2, c[stance]) / 0.5)
+    assert normative_moments()["stance_knee"]["rms"] == pytest.approx(rms, rel=1e-12)
