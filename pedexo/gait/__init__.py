@@ -6,7 +6,10 @@
 * :mod:`~pedexo.gait.options` (:class:`GaitOptions`) → :mod:`~pedexo.gait.optimization`
   (:func:`optimize_gait`, on the schemes of :mod:`~pedexo.gait.collocation`) →
   :mod:`~pedexo.gait.gait` (:class:`Gait`), checked by :mod:`~pedexo.gait.verification`;
-* :mod:`~pedexo.gait.manifold`: the zero-dynamics manifold h(s) of a gait (16), fast.
+* :mod:`~pedexo.gait.manifold`: the zero-dynamics manifold h(s) of a gait (16), fast;
+* :mod:`~pedexo.gait.normative`: :class:`NormativeOptions` → :func:`compare_to_normative` →
+  :class:`NormativeComparison`, a gait's joint moments, powers and ground force against the
+  normative ones, scaled to the child's mass.
 
 Input: a :class:`~pedexo.BipedModel` and a :class:`~pedexo.Child`. Output: a :class:`Gait`.
 """
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 from .gait import Gait
 from .manifold import Manifold
+from .normative import NormativeComparison, NormativeOptions, compare_to_normative
 from .optimization import optimize_gait
 from .options import GaitOptions
 from .reference import ReferenceGait, reference_gait
@@ -27,8 +31,11 @@ __all__ = [
     "Gait",
     "GaitOptions",
     "Manifold",
+    "NormativeComparison",
+    "NormativeOptions",
     "ReferenceGait",
     "Spatiotemporal",
+    "compare_to_normative",
     "optimize_gait",
     "reference_gait",
     "spatiotemporal",

@@ -79,6 +79,10 @@ def schwartz_curve(table: str, variable: str, speed: str = "Free") -> SchwartzCu
     the shape of the frontal-plane knee moment (correlation 0.28). The first block of each
     (variable, speed group, cycle) is used, so every curve has one sample per cycle fraction.
 
+    The SD is the magnitude of the file's ``sd``: in ``ground_reaction_forces.csv`` the
+    ``Vertical`` rows' ``sd`` is negative throughout (the spreadsheet's "+1 SD" curve of the
+    vertical force lies below its mean); every other row's is ≥ 0.
+
     Raises:
         InvalidInputError: an unknown table, variable or speed group.
     """
@@ -99,7 +103,7 @@ def _curve(table: str, variable: str, speed: str) -> SchwartzCurve:
         raise InvalidInputError("variable", variable, f"one of {sorted(variables)} ({table})")
     cycle = np.array(sorted(samples))
     values = np.array([samples[c] for c in cycle])
-    arrays = [cycle, values[:, 0], values[:, 1]]
+    arrays = [cycle, values[:, 0], np.abs(values[:, 1])]
     for a in arrays:
         a.setflags(write=False)
     return SchwartzCurve(table, variable, speed, *arrays)

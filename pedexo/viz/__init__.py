@@ -20,6 +20,7 @@ from .playback import (
 from .plots import (
     plot_cycle_comparison,
     plot_joint_angles,
+    plot_normative,
     plot_phase_portraits,
     plot_reference_gait,
     plot_torques,
@@ -36,6 +37,7 @@ __all__ = [
     "play_trajectory",
     "plot_cycle_comparison",
     "plot_joint_angles",
+    "plot_normative",
     "plot_phase_portraits",
     "plot_reference_gait",
     "plot_torques",

@@ -1,5 +1,6 @@
 """Figures of the paper and beyond (matplotlib, PNG): reference gait, joint angles, cycles,
-phase portraits and torques. Every function returns the written path.
+phase portraits, torques, and the kinetics against the normative ones. Every function returns
+the written path.
 
 The figures use matplotlib's object-oriented API (``Figure``), not pyplot: nothing here
 selects or changes the user's backend.
@@ -16,12 +17,13 @@ from matplotlib.figure import Figure
 from .._files import write_atomic
 from ..conventions import ACTUATED_LABELS as JOINTS
 from ..fitting import actuator
-from ..gait import Gait, ReferenceGait, reference_gait
+from ..gait import Gait, NormativeComparison, ReferenceGait, compare_to_normative, reference_gait
 from ..simulation import Simulation
 
 __all__ = [
     "plot_cycle_comparison",
     "plot_joint_angles",
+    "plot_normative",
     "plot_phase_portraits",
     "plot_reference_gait",
     "plot_torques",
@@ -149,6 +151,60 @@ def plot_torques(sim: Simulation, path: str | Path) -> Path:
     return _save(fig, path)
 
 
+def plot_normative(comparison: NormativeComparison, path: str | Path) -> Path:
+    """The gait's hip and knee moments and powers and its ground force over one leg's gait
+    cycle, against the normative mean ± SD scaled to the child's mass (grey band).
+
+    The leg is the stance leg over the first half of the step's window and the swing leg over
+    the second (the model's step is half a cycle of each, see :mod:`pedexo.gait.normative`);
+    the ground force is zero over the swing half, and the impact's impulse is noted. Each
+    panel's title gives the peak ratio (gait / normative) of its rows.
+    """
+    c0 = comparison.cycle_start
+    grid = np.linspace(c0, c0 + 1.0, 301)
+    panels = (
+        ("moment", "hip", "hip moment (N m)"),
+        ("moment", "knee", "knee moment (N m)"),
+        ("power", "hip", "hip power (W)"),
+        ("power", "knee", "knee power (W)"),
+        ("grf", "vertical", "vertical ground force (N)"),
+        ("grf", "horizontal", "horizontal ground force (N)"),
+    )
+    fig, axes = _figure(3, 2, figsize=(11, 9.5), sharex=True)
+    for ax, (quantity, name, label) in zip(axes.flat, panels):
+        curve = comparison.normative_cycle[f"{quantity}:{name}"]
+        wrapped = np.where(grid > 1.0, grid - 1.0, grid)
+        mean, sd = (np.interp(wrapped, curve[0], curve[k]) for k in (1, 2))
+        ax.fill_between(100 * grid, mean - sd, mean + sd, color="0.85", label="normative ± SD")
+        ax.plot(100 * grid, mean, color="0.4", lw=1.0, label="normative mean")
+        if quantity == "grf":
+            trace = comparison.traces[f"grf:{name}"]
+            ax.plot(100 * trace.cycle, trace.gait, color="C0", label="gait, stance")
+            ax.plot([100 * (c0 + 0.5), 100 * (c0 + 1.0)], [0.0, 0.0], color="C1", label="swing")
+            ratios = [comparison.row("grf", name).peak_ratio]
+        else:
+            ratios = []
+            for role, colour in (("stance", "C0"), ("swing", "C1")):
+                trace = comparison.traces[f"{quantity}:{role} {name}"]
+                ax.plot(100 * trace.cycle, trace.gait, color=colour, label=f"gait, {role}")
+                ratios.append(comparison.row(quantity, f"{role} {name}").peak_ratio)
+        ax.axvline(100 * (c0 + 0.5), ls=":", color="k", lw=0.8)
+        ax.axhline(0.0, color="0.6", lw=0.5)
+        ax.set_ylabel(label, fontsize=9)
+        shown = " / ".join(f"{r:.2g}" for r in ratios)
+        ax.set_title(f"peak ratio {shown}", fontsize=9)
+    axes[0, 0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("gait cycle of the leg (%)")
+    ix, iz = comparison.impact_impulse
+    fig.suptitle(
+        f"gait vs Schwartz et al. 2008 ({comparison.speed}), normative x {comparison.mass:.3g} kg;"
+        f" impact impulse ({ix:.2g}, {iz:.2g}) N s at the leg's contact",
+        fontsize=10,
+    )
+    return _save(fig, path)
+
+
 def save_all_plots(sim: Simulation, gait: Gait, directory: str | Path) -> dict[str, Path]:
     """Every figure into ``directory`` (created): name → path."""
     out = Path(directory)
@@ -160,4 +216,5 @@ def save_all_plots(sim: Simulation, gait: Gait, directory: str | Path) -> dict[s
         "cycle_comparison": plot_cycle_comparison(sim, gait, out / "cycle_comparison.png"),
         "phase_portraits": plot_phase_portraits(sim, out / "phase_portraits.png"),
         "torques": plot_torques(sim, out / "torques.png"),
+        "normative": plot_normative(compare_to_normative(gait), out / "normative.png"),
     }

@@ -43,8 +43,19 @@ def test_curves_are_the_files_first_block(name, variable):
         curve = schwartz_curve(name, variable, speed)
         raw = _first_block(name, variable, speed)
         assert np.array_equal(curve.cycle, raw[:, 0])
-        assert np.array_equal(curve.mean, raw[:, 1]) and np.array_equal(curve.sd, raw[:, 2])
+        assert np.array_equal(curve.mean, raw[:, 1])
+        assert np.array_equal(curve.sd, np.abs(raw[:, 2]))
         assert np.allclose(np.diff(curve.cycle), 0.02) and curve.cycle[-1] == 1.0
+
+
+def test_the_sd_is_never_negative_and_the_vertical_forces_sd_is_flipped():
+    raw_name = "ground_reaction_forces.csv"
+    raw = _first_block(raw_name, "Vertical", "Free")
+    assert np.all(raw[:, 2] < 0)  # the file's convention for this one variable
+    assert np.array_equal(schwartz_curve("ground_reaction_forces.csv", "Vertical").sd, -raw[:, 2])
+    for name in TABLES:  # the README's claim: every other sd of the files is >= 0
+        rows = [r for r in _raw(name) if (name, r["variable"]) != (raw_name, "Vertical")]
+        assert all(float(r["sd"]) >= 0 for r in rows), name
 
 
 def test_the_sagittal_knee_block_is_the_one_whose_power_is_the_knee_power():
