@@ -37,7 +37,7 @@ def test_every_result_file_is_written(run):
 def test_plots_are_real_pictures(run):
     result, _ = run
     plots = [p for k, p in result.files.items() if k.startswith("plot:")]
-    assert len(plots) == 5
+    assert len(plots) == 6
     for path in plots:
         image = matplotlib.image.imread(path)
         assert image.shape[0] > 200 and image.shape[1] > 400
