@@ -91,7 +91,6 @@ _STAGES: dict[str, tuple[str, ...]] = {
         "build_urdf",
         "combine",
         "combined_links",
-        "compare_to_normative",
         "exoskeleton_components",
         "fit_exoskeleton",
         "thigh_subassembly",
@@ -113,8 +112,6 @@ _STAGES: dict[str, tuple[str, ...]] = {
     "pedexo.library": (
         "Library",
         "LibraryOptions",
-        "NormativeComparison",
-        "NormativeOptions",
         "library",
     ),
     "pedexo.simulation": (

@@ -33,6 +33,12 @@ from .cli_common import (
     with_options_file,
 )
 from .cli_library import add_library_command
+from .cli_normative import (
+    add_normative_command,
+    add_normative_outputs,
+    check_normative_outputs,
+    write_normative,
+)
 from .cli_options import add_dataclass_flags, options_from, read_options_file
 from .comparison import simulation_table
 from .dynamics import BipedModel
@@ -181,6 +187,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
 def _cmd_optimize(args: argparse.Namespace) -> int:
     out = Output(args)
     target = _output_path(args.output, text=True)
+    check_normative_outputs(args)
     file_values = read_options_file(args.options, "gait") if args.options else {}
     options = options_from(args, GaitOptions, file_values)
     if args.verbose:
@@ -199,11 +206,13 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     if target == "-":
         sys.stdout.write(json.dumps(jsonable(gait.to_dict()), indent=1, allow_nan=False) + "\n")
         out.say(gait_results_table(gait))
+        write_normative(gait, args, out)
         return 0
     out.result(gait_results_table(gait), gait.summary())
     if target is not None:
         gait.save(target)
         out.say(f"wrote {target}")
+    write_normative(gait, args, out)
     return 0
 
 
@@ -370,6 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     with_options_file(p)
     with_json(p)
     p.add_argument("-o", "--output", help="gait file to write (JSON; '-': standard output)")
+    add_normative_outputs(p)
     p.set_defaults(run=_cmd_optimize)
 
     p = sub.add_parser(
@@ -452,6 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_cmd_export)
 
     add_library_command(sub, common)
+    add_normative_command(sub, common)
 
     p = sub.add_parser(
         "reproduce",
