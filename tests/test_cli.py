@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -99,8 +101,22 @@ def test_unwritable_output_path(tmp_path):
 
 def test_optimize_writes_a_gait_and_prints_results(tmp_path):
     out = tmp_path / "gait8.json"
-    result = run("optimize", "--age", "8", "-o", str(out))
+    table, figure = tmp_path / "normative8.csv", tmp_path / "normative8.png"
+    result = run(
+        "optimize",
+        "--age",
+        "8",
+        "-o",
+        str(out),
+        "--normative-out",
+        str(table),
+        "--normative-plot",
+        str(figure),
+    )
     assert result.returncode == 0, result.stderr
+    rows = list(csv.DictReader(table.open(encoding="utf-8")))
+    assert len(rows) == 10 and rows[0]["name"] == "stance hip" and float(rows[0]["mass"]) == 31.6
+    assert figure.read_bytes()[:4] == b"\x89PNG"
     assert "step period (s)" in result.stdout and "0.518" in result.stdout
     assert "objective" in result.stderr and "infeasibility" in result.stderr  # live progress
     from pedexo.gait import Gait
@@ -141,3 +157,45 @@ def test_missing_gait_file_is_one_line(tmp_path):
     result = run("simulate", str(tmp_path / "nope.json"))
     assert result.returncode != 0 and len(result.stderr.strip().splitlines()) == 1
     assert "cannot read" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_normative_prints_the_table_and_writes_the_files(gait_file, tmp_path, capsys):
+    table, figure = tmp_path / "n.json", tmp_path / "n.png"
+    assert main(["normative", str(gait_file), "-o", str(table), "--plot", str(figure)]) == 0
+    text = capsys.readouterr().out
+    assert "stance knee" in text and "N·m/kg" in text and "31.6 kg" in text
+    data = json.loads(table.read_text(encoding="utf-8"))
+    assert data["format"] == "pedexo-normative-comparison" and len(data["rows"]) == 10
+    assert figure.read_bytes()[:4] == b"\x89PNG"
+    assert main(["normative", str(gait_file), "--mass", "40", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mass"] == 40.0
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--mass", "-2"], ["mass = -2"]),
+        (["--cycle-start", "0.4"], ["cycle_start = 0.4", "[0, 0.25]"]),
+        (["--speed", "brisk"], ["speed = 'brisk'", "'Free'"]),
+        (["-o", "OUT.txt"], [".csv", ".json"]),
+        (["--plot", "OUT.pdf"], [".png"]),
+    ],
+)
+def test_normative_bad_input_one_line_exit_2_no_file(gait_file, tmp_path, args, words):
+    """A bad option fails before any work: the other (good) output is not written either."""
+    args = [a.replace("OUT", str(tmp_path / "out")) for a in args]
+    good = ["--plot", str(tmp_path / "n.png")] if "-o" in args else ["-o", str(tmp_path / "n.csv")]
+    result = run("normative", str(gait_file), *args, *good)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pedexo normative: error:"), lines
+    assert all(w in lines[0] for w in words), lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_normative_of_a_file_that_is_no_gait_is_one_line(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something else"}')
+    result = run("normative", str(bad))
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert str(bad) in result.stderr and "Traceback" not in result.stderr
