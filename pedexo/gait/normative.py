@@ -227,7 +227,10 @@ class NormativeComparison:
             f"({self.speed}), normative x {self.mass:.4g} kg (BW = {self.weight:.4g} N)"
         )
         fx, fz = self.mean_ground_force
+        vertical = self.row("grf", "vertical")
         notes = [
+            f"vertical ground force peak {vertical.gait_peak / self.weight:.3g} BW "
+            f"(normative {vertical.normative_peak / self.weight:.3g} BW)",
             f"step: stance leg {100 * self.cycle_start:g}-{100 * self.cycle_start + 50:g} % of "
             f"its cycle, swing leg the next 50 %; knee moment = -Schwartz's (flexion +)",
             f"impact impulse ({self.impact_impulse[0]:.3g}, {self.impact_impulse[1]:.3g}) N·s; "
