@@ -217,11 +217,10 @@ class NormativeComparison:
         """The comparison as a text table, with the conventions in its title and notes."""
         header = ["quantity", "joint / axis", "gait peak", "normative peak", "unit", "ratio"]
         header += ["RMS diff", "per", "in ±1 SD"]
-        rows = [
-            [r.quantity, r.name, r.gait_peak, r.normative_peak, r.unit, r.peak_ratio, *tail]
-            for r in self.rows
-            for tail in [[r.rms_difference, r.rms_unit, f"{100 * r.inside_sd:.0f} %"]]
-        ]
+        rows: list[list[object]] = []
+        for r in self.rows:
+            rows.append([r.quantity, r.name, r.gait_peak, r.normative_peak, r.unit])
+            rows[-1] += [r.peak_ratio, r.rms_difference, r.rms_unit, f"{100 * r.inside_sd:.0f} %"]
         title = (
             f"Joint moments, powers and ground force against Schwartz et al. 2008 "
             f"({self.speed}), normative x {self.mass:.4g} kg (BW = {self.weight:.4g} N)"
@@ -309,6 +308,10 @@ def compare_to_normative(
     Raises:
         InvalidInputError, OutOfRangeError: a bad option, or no body mass to scale to.
     """
+    known = {f.name for f in fields(NormativeOptions)}
+    for name in overrides:
+        if name not in known:
+            raise InvalidInputError("option", name, "one of " + ", ".join(sorted(known)))
     opts = replace(options or NormativeOptions(), **overrides).validated()
     speed = check_speed(opts.speed or gait.options.get("speed", "Free"))
     mass = opts.mass if opts.mass is not None else gait.child.get("mass")

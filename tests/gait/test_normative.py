@@ -218,6 +218,8 @@ def test_bad_options_are_one_line_errors(gait):
         compare_to_normative(gait, cycle_start=0.3)
     with pytest.raises(InvalidInputError, match="speed"):
         compare_to_normative(gait, speed="brisk")
+    with pytest.raises(InvalidInputError, match="cycle_start, mass, speed"):
+        compare_to_normative(gait, weight=30.0)
     with pytest.raises(InvalidInputError, match="mass"):
         compare_to_normative(dataclasses.replace(gait, child={}))
     assert compare_to_normative(dataclasses.replace(gait, child={}), mass=30.0).mass == 30.0
