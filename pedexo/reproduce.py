@@ -17,6 +17,8 @@ One table puts the paper's values (Tables 2, 5 and 6, Section 6) beside both.
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -90,12 +92,16 @@ def reproduce(
     plots: bool = True,
     stability: bool = True,
     mujoco: bool = True,
+    parallel: bool | None = None,
 ) -> ReproduceResult:
     """Run the whole pipeline for the average child of ``age`` in both modes; write every result.
 
     The exoskeleton is set as in the paper's Tables 4 and 6 (thigh length = the child's thigh
     length); the nearest hole of the real frame is reported beside it. ``mujoco``: also walk
     pedexo's default in MuJoCo (skipped, with a note, when MuJoCo is not installed).
+    ``parallel``: compute paper mode in a second process while this one computes the default
+    (``None``: when this process may use two or more cores); the results are the same either
+    way, the progress lines of both modes then come when both are done.
 
     Files in ``out``: ``child<age>.urdf``; ``gait<age>.json``, ``sim<age>.npz`` (pedexo's
     default), ``gait<age>_paper.json``, ``sim<age>_paper.npz`` (paper mode);
@@ -107,7 +113,10 @@ def reproduce(
     """
     child = Child.from_age(age)  # bad input fails before anything is written
     with StagedFolder(out) as stage:
-        result = _run(child, age, stage.path, progress, html, plots, stability, mujoco)
+        if parallel is None:
+            parallel = len(os.sched_getaffinity(0)) >= 2
+        modes = {"stability": stability, "mujoco": mujoco, "parallel": parallel}
+        result = _run(child, age, stage.path, progress, html, plots, modes)
         stage.commit({"age": age, "speed": "Free", "frame": "paper's configuration"}, __version__)
     result.out = stage.target
     result.files = {k: stage.final(v) for k, v in result.files.items()}
@@ -121,10 +130,10 @@ def _run(
     progress: Callable[[str], None],
     html: bool,
     plots: bool,
-    stability: bool,
-    mujoco: bool,
+    modes: dict[str, bool],
 ) -> ReproduceResult:
-    """The pipeline, writing into ``folder`` (the staging folder of :func:`reproduce`)."""
+    """The pipeline, writing into ``folder`` (the staging folder of :func:`reproduce`);
+    ``modes``: the ``stability``, ``mujoco`` and ``parallel`` flags of :func:`reproduce`."""
     result = ReproduceResult(out=folder)
     tag = f"{age:g}".replace(".", "_")
     clock = time.perf_counter()
@@ -145,14 +154,10 @@ def _run(
     model = BipedModel.from_urdf(urdf)
     done("urdf")
 
-    progress("[2/6] paper mode: the paper's constraints and PD law (18), as in the paper")
-    result.paper = _paper_mode(model, child, fit, progress, stability, mujoco)
+    result.paper, result.default = _both_modes(model, child, fit, progress, **modes)
+    done("modes")
     result.files["gait_paper"] = result.paper.gait.save(folder / f"gait{tag}_paper.json")
     result.files["sim_paper"] = result.paper.simulation.save(folder / f"sim{tag}_paper.npz")
-    done("paper")
-
-    progress("[3/6] pedexo's default: contact-valid gait, feedforward + PD, checks on")
-    result.default = _default_mode(model, child, fit, progress, stability, mujoco)
     result.files["gait"] = result.default.gait.save(folder / f"gait{tag}.json")
     result.files["simulation"] = result.default.simulation.save(folder / f"sim{tag}.npz")
     if result.default.mujoco is not None:
@@ -167,7 +172,7 @@ def _run(
     if stabilities:
         text = json.dumps(jsonable(stabilities), indent=1)
         result.files["stability"] = write_text_atomic(text, folder / f"stability{tag}.json")
-    done("default")
+    done("mode files")
 
     sim, gait = result.default.simulation, result.default.gait
     if plots:
@@ -195,6 +200,46 @@ def _run(
     )
     done("table")
     return result
+
+
+PAPER_HEADER = "[2/6] paper mode: the paper's constraints and PD law (18), as in the paper"
+DEFAULT_HEADER = "[3/6] pedexo's default: contact-valid gait, feedforward + PD, checks on"
+
+
+def _both_modes(
+    model: BipedModel,
+    child: Child,
+    fit: Any,
+    progress: Callable[[str], None],
+    stability: bool,
+    mujoco: bool,
+    parallel: bool,
+) -> tuple[ModeResult, ModeResult]:
+    """(paper mode, pedexo's default). In parallel, paper mode runs in a spawned process (a
+    fresh interpreter: no state shared with this one) while this one runs the default; its
+    progress lines are kept and said with the default's when both are done. The worker is
+    terminated if this process stops (an error, Ctrl-C or SIGTERM)."""
+    if not parallel:
+        progress(PAPER_HEADER)
+        paper = _paper_mode(model, child, fit, progress, stability, mujoco)
+        progress(DEFAULT_HEADER)
+        return paper, _default_mode(model, child, fit, progress, stability, mujoco)
+    with multiprocessing.get_context("spawn").Pool(1) as pool:  # __exit__ terminates it
+        pending = pool.apply_async(_paper_mode_in_worker, (model, child, fit, stability, mujoco))
+        said: list[str] = []
+        default = _default_mode(model, child, fit, said.append, stability, mujoco)
+        paper, paper_said = pending.get()
+    for line in (PAPER_HEADER, *paper_said, DEFAULT_HEADER, *said):
+        progress(line)
+    return paper, default
+
+
+def _paper_mode_in_worker(
+    model: BipedModel, child: Child, fit: Any, stability: bool, mujoco: bool
+) -> tuple[ModeResult, list[str]]:
+    """:func:`_paper_mode` in the worker process of :func:`_both_modes`, with its progress."""
+    said: list[str] = []
+    return _paper_mode(model, child, fit, said.append, stability, mujoco), said
 
 
 def _paper_mode(

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 import pedexo
-from pedexo.reproduce import PAPER, reproduce
+from pedexo.reproduce import PAPER, _paper_mode, reproduce
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
     lines: list[str] = []
-    return reproduce(8, out, progress=lines.append), lines
+    return reproduce(8, out, progress=lines.append, parallel=True), lines
 
 
 def test_every_result_file_is_written(run):
@@ -86,3 +86,27 @@ def test_paper_mode_is_reported_honestly(run):
     assert default.mujoco is not None and default.mujoco.completed
     row = next(line for line in result.table.splitlines() if line.startswith("contact-valid"))
     assert row.split()[1:3] == ["NO", "yes"]
+
+
+def test_paper_mode_from_the_worker_process_is_this_process_result(run):
+    """``reproduce`` computes paper mode in a spawned process while it computes the default:
+    the worker's gait, walks, Poincaré analysis and MuJoCo walk are this process's, bit for
+    bit, and its progress lines come in order."""
+    result, lines = run
+    child = pedexo.Child.from_age(8)
+    fit = pedexo.fit_exoskeleton(child, snap_to_hole=False)
+    model = pedexo.BipedModel.from_urdf(pedexo.build_urdf(child, fit))
+    here = _paper_mode(model, child, fit, lambda line: None, True, True)
+    there = result.paper
+    for name in ("t", "q", "dq", "u", "stance_force"):
+        assert np.array_equal(getattr(here.gait, name), getattr(there.gait, name)), name
+    for walk in ("simulation", "checked", "mujoco"):
+        a, b = getattr(here, walk), getattr(there, walk)
+        assert a.outcome == b.outcome, walk
+        for name in ("t", "q", "dq", "u"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), (walk, name)
+    assert np.array_equal(here.stability.eigenvalues, there.stability.eigenvalues)
+    order = [
+        next(i for i, line in enumerate(lines) if line.startswith(f"[{k}/6]")) for k in (2, 3, 4)
+    ]
+    assert order == sorted(order)
