@@ -1,8 +1,8 @@
 """Benchmarks of pedexo beside its peers: prints the median time of each case.
 
 Run from the repository: ``.venv/bin/python scripts/bench.py [sections...]`` (sections: urdf,
-dynamics, casadi, optimize, simulate, stability; default all). Each pedexo case is measured in
-the same run as its peer where one exists: raw Pinocchio calls for the dynamics, MuJoCo on the
+dynamics, casadi, optimize, simulate, stability, reproduce; default all). Each pedexo case is
+measured in the same run as its peer where one exists: raw Pinocchio calls for the dynamics, MuJoCo on the
 same URDF for the closed loop, Drake's DirectCollocation when ``pydrake`` is installed. The
 issues' speed targets are printed beside the medians; nothing here asserts.
 """
@@ -311,6 +311,33 @@ def stability_cases() -> list[Case]:
     return []
 
 
+def reproduce_cases() -> list[Case]:
+    """``pedexo reproduce`` as a user runs it (a fresh process, default age 8, results in a
+    temporary folder), 3 runs; the stages' shares from the last run's summary."""
+    import json
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    runs: list[float] = []
+    with tempfile.TemporaryDirectory() as folder:
+        for _ in range(3):
+            start = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-m", "pedexo", "reproduce", "-q", "--out", folder + "/r"],
+                check=True,
+            )
+            runs.append(time.perf_counter() - start)
+        timings = json.loads((Path(folder) / "r" / "summary8.json").read_text())["timings"]
+    stages = ", ".join(f"{k} {v:.2f} s" for k, v in timings.items())
+    print(
+        f"{'reproduce: pedexo reproduce, end to end (3 runs)':60s} "
+        f"{_format(statistics.median(runs)):>11s}  <= 10 s (issue 12); "
+        f"{len(os.sched_getaffinity(0))} cores; last run: {stages}"
+    )
+    return []
+
+
 SECTIONS: dict[str, Callable[[], list[Case]]] = {
     "urdf": urdf_cases,
     "dynamics": dynamics_cases,
@@ -318,6 +345,7 @@ SECTIONS: dict[str, Callable[[], list[Case]]] = {
     "optimize": optimization_cases,
     "simulate": simulation_cases,
     "stability": stability_cases,
+    "reproduce": reproduce_cases,
 }
 
 
