@@ -2,9 +2,9 @@
 
 Run from the repository: ``.venv/bin/python scripts/bench.py [sections...]`` (sections: urdf,
 dynamics, casadi, optimize, simulate, stability, reproduce; default all). Each pedexo case is
-measured in the same run as its peer where one exists: raw Pinocchio calls for the dynamics, MuJoCo on the
-same URDF for the closed loop, Drake's DirectCollocation when ``pydrake`` is installed. The
-issues' speed targets are printed beside the medians; nothing here asserts.
+measured in the same run as its peer where one exists: raw Pinocchio calls for the dynamics,
+MuJoCo on the same URDF for the closed loop, Drake's DirectCollocation when ``pydrake`` is
+installed. The issues' speed targets are printed beside the medians; nothing here asserts.
 """
 
 from __future__ import annotations
