@@ -19,7 +19,7 @@ import numpy as np
 
 from .conventions import ACTUATED_LABELS as JOINTS
 from .fitting import Child, FrameFit, combined_links
-from .gait import Gait, Spatiotemporal
+from .gait import Gait, NormativeComparison, Spatiotemporal, compare_to_normative
 from .paper import PAPER
 from .report import continuous_rating_note, format_table, is_paper_child, peak_rating_note
 from .simulation import PoincareResult, Simulation
@@ -100,6 +100,7 @@ def walk_figures(
         "torques": sim.torque_summary(),
         "spectral_radius": stability.spectral_radius if stability is not None else None,
         "stable": stability.stable if stability is not None else None,
+        "normative": _normative_figures(compare_to_normative(gait)),
     }
     if mujoco is not None:
         last = min(10, len(mujoco.step_periods), len(periods))
@@ -114,6 +115,17 @@ def walk_figures(
             "rigid_length": float(np.mean(sim.step_lengths[-last:])) if last else math.nan,
         }
     return out
+
+
+def _normative_figures(comparison: NormativeComparison) -> dict[str, Any]:
+    """Peak moment ratios per joint and the vertical ground force peak [BW] against Schwartz
+    2008 (issue 11's targets: ≤ 1.5× per joint, ≤ 1.4 BW)."""
+    vertical = comparison.row("grf", "vertical")
+    return {
+        "moment_ratio": [comparison.row("moment", joint).peak_ratio for joint in JOINTS],
+        "vertical_force_bw": vertical.gait_peak / comparison.weight,
+        "normative_vertical_force_bw": vertical.normative_peak / comparison.weight,
+    }
 
 
 def _at_bounds(gait: Gait) -> str:
@@ -217,6 +229,24 @@ def _section6_rows(modes: Sequence[dict[str, Any]], paper: bool) -> list[list[ob
                 continuous_rating_note(max(rms)),
             )
         )
+    for i, joint in enumerate(JOINTS):
+        rows.append(
+            row(
+                f"peak moment / normative, {joint}",
+                lambda f, i=i: f["normative"]["moment_ratio"][i],
+                None,
+                "Schwartz 2008 Free x child mass; device target <= 1.5 (issue 11)",
+            )
+        )
+    normative_bw = modes[0]["normative"]["normative_vertical_force_bw"] if modes else math.nan
+    rows.append(
+        row(
+            "peak vertical ground force (child body weights)",
+            lambda f: f["normative"]["vertical_force_bw"],
+            None,
+            f"normative {normative_bw:.2f}; device target <= 1.4 (issue 11)",
+        )
+    )
     if any("mujoco" in f for f in modes):
         rows.append(
             row(

@@ -31,7 +31,7 @@ from .comparison import ModeResult, comparison_table
 from .dynamics import BipedModel
 from .errors import PedexoError
 from .fitting import Child, build_urdf, fit_exoskeleton
-from .gait import Gait, GaitOptions, optimize_gait, spatiotemporal
+from .gait import Gait, GaitOptions, compare_to_normative, optimize_gait, spatiotemporal
 from .paper import PAPER
 from .simulation import (
     FeedforwardPD,
@@ -105,11 +105,12 @@ def reproduce(
 
     Files in ``out``: ``child<age>.urdf``; ``gait<age>.json``, ``sim<age>.npz`` (pedexo's
     default), ``gait<age>_paper.json``, ``sim<age>_paper.npz`` (paper mode);
-    ``stability<age>.json`` (both); ``mujoco<age>.npz``; ``plots/*.png`` and
-    ``playback<age>.html`` (pedexo's default); ``summary<age>.json`` and ``manifest.json``
-    (inputs, version, every file's size and SHA-256). They are written as a complete set or not
-    at all: into a temporary folder beside ``out``, moved into place at the end (replacing an
-    earlier set of results; a folder of other files is refused).
+    ``stability<age>.json`` (both); ``normative<age>.csv``, ``normative<age>_paper.csv`` (the
+    joint moments, powers and ground force against Schwartz 2008); ``mujoco<age>.npz``;
+    ``plots/*.png`` and ``playback<age>.html`` (pedexo's default); ``summary<age>.json`` and
+    ``manifest.json`` (inputs, version, every file's size and SHA-256). They are written as a
+    complete set or not at all: into a temporary folder beside ``out``, moved into place at the
+    end (replacing an earlier set of results; a folder of other files is refused).
     """
     child = Child.from_age(age)  # bad input fails before anything is written
     with StagedFolder(out) as stage:
@@ -172,6 +173,9 @@ def _run(
     if stabilities:
         text = json.dumps(jsonable(stabilities), indent=1)
         result.files["stability"] = write_text_atomic(text, folder / f"stability{tag}.json")
+    for suffix, mode in (("", result.default), ("_paper", result.paper)):
+        path = folder / f"normative{tag}{suffix}.csv"
+        result.files[f"normative{suffix}"] = compare_to_normative(mode.gait).save(path)
     done("mode files")
 
     sim, gait = result.default.simulation, result.default.gait

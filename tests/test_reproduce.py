@@ -22,6 +22,7 @@ def run(tmp_path_factory):
 def test_every_result_file_is_written(run):
     result, lines = run
     keys = ("urdf", "gait", "simulation", "gait_paper", "sim_paper", "stability", "html")
+    keys += ("normative", "normative_paper")
     for key in (*keys, "mujoco", "summary"):
         assert result.files[key].is_file() and result.files[key].stat().st_size > 0, key
     assert any(line.startswith("[6/6]") for line in lines)
@@ -58,6 +59,8 @@ def test_table_has_the_papers_numbers_beside_pedexos(run):
         "MuJoCo walk",
         "RMS error vs phase reference",
         "Poincaré spectral radius",
+        "peak moment / normative, stance knee",
+        "peak vertical ground force (child body weights)",
         "peak torque",
     ):
         assert words in table, words
