@@ -98,12 +98,24 @@ def dynamics_cases() -> list[Case]:
         dyn.set_state(q, dq)
         return dyn.acceleration(u)
 
+    rooted = model.rooted  # the pinned model as a Pinocchio chain from the stance foot
+    th, dth = rooted.T @ q, rooted.T @ dq
     return [
         ("dynamics: M(q)", lambda: model.M(q), "<= 2x peer"),
         ("  peer: pin.crba (extended 7 x 7)", lambda: pin.crba(m, d, qp), ""),
+        (
+            "  peer: pin.crba (stance-rooted chain: M in theta = T q)",
+            lambda: pin.crba(rooted.model, rooted.data, th),
+            "",
+        ),
         ("  peer: the same pinned M from raw calls (projection)", projected_M, ""),
         ("dynamics: C(q, dq)", lambda: model.C(q, dq), "<= 2x peer"),
         ("  peer: pin.computeCoriolisMatrix", lambda: pin.computeCoriolisMatrix(m, d, qp, vp), ""),
+        (
+            "  peer: pin.computeCoriolisMatrix (stance-rooted chain)",
+            lambda: pin.computeCoriolisMatrix(rooted.model, rooted.data, th, dth),
+            "",
+        ),
         ("dynamics: G(q)", lambda: model.G(q), "<= 10 us"),
         (
             "dynamics: forward_dynamics (BipedModel)",
