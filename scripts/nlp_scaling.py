@@ -11,21 +11,35 @@ solves and (``--direct``) for the direct build (the pre-issue-12 path, ``direct_
   nonzeros and the fill-in of its LU factors (SciPy's SuperLU, COLAMD ordering, a stand-in for
   MUMPS' ordering) as factor nonzeros per KKT nonzero; the NLP build and the open-loop check;
 * per N of ``--scan``, for the cosine and the uniform mesh: the iterations, how many of them
-  took a short step (α < 0.5) and how many needed an inertia correction.
+  took a short step (α < 0.5) and how many needed an inertia correction; and on the cosine
+  mesh, the iterations when started from the 16-interval gait (mesh continuation through
+  ``GaitProblem.solve(..., initial=)``).
 
 Exponents are log-log slopes between consecutive N. Usage::
 
     .venv/bin/python scripts/nlp_scaling.py [--nodes 8 16 32 64 128] [--direct]
         [--scan 32 72 4]
 
-Finding (8-year-old, Radau degree 5, cosine mesh, December 2026): the cost of one iteration
-is linear in N: the KKT matrix's nonzeros grow as N^1.0 and its LU fill per nonzero stays at
-11-16 (no fill-in growth in MUMPS' factorization), and the Hessian, Jacobian and IPOPT's own
-work per iteration each grow as N^0.9-1.1. The iteration count does not grow with N, but it
-fluctuates: 28 at N = 32, 43 at N = 64 (13 short steps and an inertia correction), yet 33 at
-60, 30 at 68 and 72; the uniform mesh has its own outliers (39 at N = 48). The issue's N^1.66
-between 32 and 64 is 64 being an unlucky size: (43 / 28) × 2 = 2^1.62. Nothing to fix in the
-mesh or the linear solver; the iteration path of a nonconvex NLP varies with its size.
+Finding (8-year-old, Radau degree 5, December 2026, CPU times on the shared 2-core machine):
+
+* One iteration costs O(N). The KKT matrix's nonzeros grow as N^1.00 and the LU fill per
+  nonzero stays at 11-17 from N = 8 to 128: MUMPS' factorization shows no fill-in growth. The
+  Hessian and the Jacobian per evaluation grow as N^1.0, IPOPT's own work as N^1.1-1.4, the
+  whole iteration as N^1.1 (15.6 ms at 16, 36 at 32, 79 at 64, 166 at 128; the direct build
+  41, 88, 171, 373 ms).
+* The iteration count has no trend but fluctuates with N: cosine mesh 28 at N = 32, 43 at 64
+  (13 short steps, one inertia correction), but 33 at 60, 30 at 68 and 72, 32 at 128; the
+  uniform mesh has its own outlier (39 at 48). Neither the mesh nor the linear solver is the
+  cause: it is the path of IPOPT on a nonconvex NLP.
+* The direct build (the pre-issue-12 NLP) also built in superlinear time, N^1.6-1.8 (1.2 s at
+  32, 3.8 s at 64, 12.8 s at 128: CasADi's derivative generation for the whole MX graph). The
+  parametric build is O(N) (0.35, 0.73, 1.47 s).
+
+So the issue's N^1.66 between 32 and 64 was N = 64 being an unlucky size for IPOPT, (43 / 28)
+× 2 = 2^1.62, on top of the superlinear build. The build is fixed (it is now linear and built
+once); the iteration fluctuation is not a defect, and a fine mesh started from a coarse
+solution (``initial=`` a 16-interval gait) takes 17-25 iterations at N = 32-128 instead of
+28-43, to the same gait.
 """
 
 from __future__ import annotations
@@ -133,6 +147,15 @@ def scan(model, child, mesh: str, nodes: list[int]) -> list[str]:
     return out
 
 
+def continuation(model, child, coarse, nodes: list[int]) -> list[str]:
+    """ "N: iterations" of each N started from the gait ``coarse`` (another mesh)."""
+    out = []
+    for n in nodes:
+        gait = GaitProblem(min_liftoff_margin=None, nodes=n).solve(model, child, initial=coarse)
+        out.append(f"{n}: {gait.stats['iterations']}")
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nodes", type=int, nargs="+", default=[8, 16, 32, 64, 128])
@@ -175,6 +198,11 @@ def main() -> None:
     print("\niterations per N (short steps α < 0.5, inertia corrections):")
     for mesh in ("cosine", "uniform"):
         print(f"  {mesh:8s} " + "  ".join(scan(model, child, mesh, nodes)), flush=True)
+    coarse = GaitProblem(GaitOptions(min_liftoff_margin=None, nodes=16)).solve(model, child)
+    print(
+        "  cosine, started from the 16-interval gait: "
+        + "  ".join(continuation(model, child, coarse, nodes))
+    )
 
 
 if __name__ == "__main__":
