@@ -113,38 +113,42 @@ class BuiltProblem:
     sym: BipedCasadi
     transcription: ParametricTranscription
     build_time: float
-    lock: threading.Lock = dataclasses.field(default_factory=threading.Lock)
+    lock: threading.RLock = dataclasses.field(default_factory=threading.RLock)
     _warm: ca.Function | None = None
 
     def warm_solver(self) -> ca.Function:
         """The solver for warm starts: the same NLP and derivative functions, IPOPT started
         with the barrier parameter :data:`WARM_MU_INIT` (built on first use, in ms)."""
-        if self._warm is None:
-            tr, cold = self.transcription, self.transcription.solver
-            x = ca.MX.sym("x", tr.nx)
-            p = ca.MX.sym("p", tr.parameter_count)
-            nlp = {
-                "x": x,
-                "p": p,
-                "f": cold.get_function("nlp_f")(x, p),
-                "g": cold.get_function("nlp_g")(x, p),
-            }
-            ipopt = {**ipopt_options(tr.options), "mu_init": WARM_MU_INIT}
-            self._warm = ca.nlpsol(
-                "gait_warm",
-                "ipopt",
-                nlp,
-                {
-                    "ipopt": ipopt,
-                    "print_time": False,
-                    "iteration_callback": tr.progress,
-                    "jac_g": cold.get_function("nlp_jac_g"),
-                    "grad_f": cold.get_function("nlp_grad_f"),
-                    "hess_lag": cold.get_function("nlp_hess_l"),
-                    "calc_lam_p": False,
-                },
-            )
-        return self._warm
+        with self.lock:
+            if self._warm is None:
+                self._warm = self._warm_solver()
+            return self._warm
+
+    def _warm_solver(self) -> ca.Function:
+        tr, cold = self.transcription, self.transcription.solver
+        x = ca.MX.sym("x", tr.nx)
+        p = ca.MX.sym("p", tr.parameter_count)
+        nlp = {
+            "x": x,
+            "p": p,
+            "f": cold.get_function("nlp_f")(x, p),
+            "g": cold.get_function("nlp_g")(x, p),
+        }
+        ipopt = {**ipopt_options(tr.options), "mu_init": WARM_MU_INIT}
+        return ca.nlpsol(
+            "gait_warm",
+            "ipopt",
+            nlp,
+            {
+                "ipopt": ipopt,
+                "print_time": False,
+                "iteration_callback": tr.progress,
+                "jac_g": cold.get_function("nlp_jac_g"),
+                "grad_f": cold.get_function("nlp_grad_f"),
+                "hess_lag": cold.get_function("nlp_hess_l"),
+                "calc_lam_p": False,
+            },
+        )
 
 
 _CACHE: OrderedDict[tuple, BuiltProblem] = OrderedDict()
@@ -237,8 +241,11 @@ class GaitProblem:
                 a structure already built in this process reuses that build.
             child: the child whose spatiotemporal bounds (Table 5 ± ``n_sd`` SD) apply.
             speed: reference speed group (``"Free"``, ``"Slow"``, ...).
-            initial: a solved neighbour to start from (warm start), e.g. the same speed group
-                of a child of similar size; ``None``: the reference gait (cold start).
+            initial: a solved neighbour to start from (warm start): the same speed group for
+                a child of similar size (the 9-year-old from the 8-year-old: 13 iterations
+                instead of 25), or the same case on a coarser mesh. From another speed group
+                a cold start is faster (the reference differs: 31-37 iterations instead of
+                23-29). ``None``: the reference gait (cold start).
             fit: the frame settings, stored in the result (informational).
             progress: called after every IPOPT iteration with (iteration, objective, largest
                 constraint violation).

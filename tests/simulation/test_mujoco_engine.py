@@ -77,10 +77,14 @@ def test_default_gait_walks_in_mujoco(age):
     assert mj.completed, mj.failure_detail
     assert len(mj.step_periods) >= 20
     assert mj.inputs["engine"]["name"] == "mujoco"
-    # the stance foot stays loaded (1 kHz force-plate means) once each landing is over
+    # the stance foot stays loaded (1 kHz force-plate means) once each landing is over and
+    # until the next touchdown begins: in the last sample before a registered impact the soft
+    # contact of the landing foot already carries load (0-0.3 m g left on the stance foot,
+    # decided by where the 1 kHz grid falls: 1e-11 N·m on the gait's torques moves it)
     since = mj.t - np.concatenate([[-1.0], mj.impact_times])[mj.step]
+    until = np.concatenate([mj.impact_times, [np.inf]])[mj.step] - mj.t
     weight = gait_weight(age)
-    assert mj.stance_force[since > 0.02, 1].min() > 0.1 * weight
+    assert mj.stance_force[(since > 0.02) & (until > 0.002), 1].min() > 0.1 * weight
     # every landing pushed, in the cone, and the trailing foot lifted (the last one is cut off
     # by max_steps before its 20 ms window ends)
     assert mj.impact_flags[:-1].all()
