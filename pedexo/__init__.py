@@ -54,6 +54,7 @@ if TYPE_CHECKING:  # the names below load on first use (see __getattr__)
         reference_gait,
         spatiotemporal,
     )
+    from .library import Library, LibraryOptions, library
     from .simulation import (
         IOFL,
         Controller,
@@ -103,6 +104,11 @@ _STAGES: dict[str, tuple[str, ...]] = {
         "optimize_gait",
         "reference_gait",
         "spatiotemporal",
+    ),
+    "pedexo.library": (
+        "Library",
+        "LibraryOptions",
+        "library",
     ),
     "pedexo.simulation": (
         "IOFL",
@@ -160,6 +166,8 @@ __all__ = [
     "GaitProblem",
     "Impact",
     "InvalidInputError",
+    "Library",
+    "LibraryOptions",
     "OutOfRangeError",
     "PedexoError",
     "PhaseController",
@@ -180,6 +188,7 @@ __all__ = [
     "exoskeleton_components",
     "export_html",
     "fit_exoskeleton",
+    "library",
     "optimize_gait",
     "play",
     "poincare_analysis",

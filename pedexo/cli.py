@@ -17,10 +17,22 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn, cast
+from typing import Any, cast
 
 from ._files import check_output_path, jsonable, write_text_atomic
 from ._version import __version__
+from .cli_common import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
+    EXIT_USER_ERROR,
+    Output,
+    Parser,
+    number,
+    with_json,
+    with_options_file,
+)
+from .cli_library import add_library_command
 from .cli_options import add_dataclass_flags, options_from, read_options_file
 from .comparison import simulation_table
 from .dynamics import BipedModel
@@ -50,15 +62,6 @@ __all__ = [
     "main",
 ]
 
-EXIT_FAILED = 1
-"""A computation that failed: solver failure, failed walk, no stable cycle."""
-EXIT_USER_ERROR = 2
-"""A usage error or bad input."""
-EXIT_INTERRUPTED = 130
-"""Interrupted by SIGINT (Ctrl-C): 128 + 2."""
-EXIT_TERMINATED = 143
-"""Terminated by SIGTERM: 128 + 15."""
-
 CONTROLLERS: dict[str, Callable[[Gait], Any]] = {
     "ff-pd": FeedforwardPD,
     "pd": PhasePD,
@@ -69,62 +72,28 @@ CONTROLLERS: dict[str, Callable[[Gait], Any]] = {
 _STABILITY_SKIP = ("duration", "control_rate", "push", "sample_time", "max_steps")
 
 
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line, without the usage block."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USER_ERROR, f"{self.prog}: error: {message} (see --help)\n")
-
-
-class _Output:
-    """Where the command's words go: results to stdout, messages to stderr unless quiet."""
-
-    def __init__(self, args: argparse.Namespace):
-        self.quiet = bool(getattr(args, "quiet", False))
-        self.json = bool(getattr(args, "json", False))
-
-    def say(self, text: str) -> None:
-        if not self.quiet:
-            print(text, file=sys.stderr, flush=True)
-
-    def result(self, table: str, data: dict[str, Any]) -> None:
-        if self.json:
-            print(json.dumps(jsonable(data), indent=1, allow_nan=False))
-        else:
-            print(table)
-
-
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid number: {text!r}") from None
-
-
 # -- the child and the frame ---------------------------------------------------------------
 def _add_child_arguments(parser: argparse.ArgumentParser) -> None:
     child = parser.add_argument_group("child (SI units)")
-    child.add_argument("--age", type=_number, help="age [yr], 6-11: Table 1 means (default 8)")
-    child.add_argument("--height", type=_number, help="measured standing height [m]")
-    child.add_argument("--mass", type=_number, help="measured body mass [kg]")
+    child.add_argument("--age", type=number, help="age [yr], 6-11: Table 1 means (default 8)")
+    child.add_argument("--height", type=number, help="measured standing height [m]")
+    child.add_argument("--mass", type=number, help="measured body mass [kg]")
     for name, what in (
         ("thigh-length", "hip-to-knee length"),
         ("shank-length", "knee-to-floor length"),
         ("hip-width", "hip width"),
     ):
-        child.add_argument(
-            f"--child-{name}", type=_number, metavar="M", help=f"measured {what} [m]"
-        )
+        child.add_argument(f"--child-{name}", type=number, metavar="M", help=f"measured {what} [m]")
     frame = parser.add_argument_group("exoskeleton frame settings (SI units)")
     frame.add_argument(
         "--hip-width",
-        type=_number,
+        type=number,
         metavar="M",
         help="hip cradle width [m], 0.207-0.270 (default: fitted to the child)",
     )
     frame.add_argument(
         "--thigh-length",
-        type=_number,
+        type=number,
         metavar="M",
         help="thigh length, hip to knee axis [m], 0.278-0.418 "
         "(default: the hole nearest the child's thigh)",
@@ -179,7 +148,7 @@ def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
 
 # -- the commands ------------------------------------------------------------------------------
 def _cmd_urdf(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     target = _output_path(args.output, text=True)
     child, fit = _child_and_fit(args)
     urdf = build_urdf(
@@ -201,7 +170,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def _cmd_params(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     child, fit = _child_and_fit(args)
     links = {k: vars(v) for k, v in combined_links(child, fit).items()}
     data = {"child": child.to_dict(), "fit": vars(fit), "combined_links": links}
@@ -210,7 +179,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     target = _output_path(args.output, text=True)
     file_values = read_options_file(args.options, "gait") if args.options else {}
     options = options_from(args, GaitOptions, file_values)
@@ -254,7 +223,7 @@ def _sim_options(args: argparse.Namespace, skip: tuple[str, ...] = ()) -> dict[s
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     target = _output_path(args.output, text=False)
     if args.plots is not None:
         plots = Path(args.plots)
@@ -281,7 +250,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     options = _sim_options(args, _STABILITY_SKIP)
     gait = Gait.load(args.gait)
     result = poincare_analysis(
@@ -298,7 +267,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_play(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     if args.html is not None:
         check_output_path(args.html, "--html")
     result = _load_result(args.result)
@@ -316,7 +285,7 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     check_output_path(args.output, "-o")
     result = _load_result(args.result)
     path = export(
@@ -327,7 +296,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    out = _Output(args)
+    out = Output(args)
     result = reproduce(args.age, args.out, progress=out.say)
     out.result(result.table, result.summary)
     out.say(f"results in {result.out}/ ({sum(result.timings.values()):.1f} s)")
@@ -342,23 +311,13 @@ def _common() -> argparse.ArgumentParser:
     return common
 
 
-def _with_json(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", action="store_true", help="print the results as JSON")
-
-
-def _with_options_file(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--options", metavar="FILE", help="options from a TOML or YAML file (flags win)"
-    )
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The parser of the ``pedexo`` command (all lengths in m, masses in kg, times in s)."""
-    parser = _Parser(prog="pedexo", description=__doc__.splitlines()[0])
+    parser = Parser(prog="pedexo", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"pedexo {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     # typeshed wants parents of the subparsers' parser_class; any ArgumentParser works
-    common = cast("list[_Parser]", [_common()])
+    common = cast("list[Parser]", [_common()])
 
     p = sub.add_parser(
         "urdf",
@@ -391,7 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Print child, exoskeleton and combined link parameters.",
     )
     _add_child_arguments(p)
-    _with_json(p)
+    with_json(p)
     p.set_defaults(run=_cmd_params)
 
     p = sub.add_parser(
@@ -408,8 +367,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_foot_arguments(p)
     add_dataclass_flags(p, GaitOptions, "gait options (GaitOptions)", skip=("verbose",))
-    _with_options_file(p)
-    _with_json(p)
+    with_options_file(p)
+    with_json(p)
     p.add_argument("-o", "--output", help="gait file to write (JSON; '-': standard output)")
     p.set_defaults(run=_cmd_optimize)
 
@@ -435,8 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=argparse.SUPPRESS,
         help="the same as --no-check-stance-force (the paper's simulation, which does not look)",
     )
-    _with_options_file(p)
-    _with_json(p)
+    with_options_file(p)
+    with_json(p)
     p.add_argument("-o", "--output", help="simulation file to write (NPZ)")
     p.add_argument("--plots", metavar="DIR", help="write the PNG figures into DIR")
     p.set_defaults(run=_cmd_simulate)
@@ -455,8 +414,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="as for simulate (default ff-pd)",
     )
     add_dataclass_flags(p, SimOptions, "simulation options (SimOptions)", skip=_STABILITY_SKIP)
-    _with_options_file(p)
-    _with_json(p)
+    with_options_file(p)
+    with_json(p)
     p.set_defaults(run=_cmd_stability)
 
     p = sub.add_parser(
@@ -492,15 +451,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=_cmd_export)
 
+    add_library_command(sub, common)
+
     p = sub.add_parser(
         "reproduce",
         parents=common,
         help="the whole pipeline on built-in defaults, beside the paper's numbers",
         description="URDF, optimization, 5 s simulation, stability, plots, playback page.",
     )
-    p.add_argument("--age", type=_number, default=8.0, help="[yr], 6-11 (default 8)")
+    p.add_argument("--age", type=number, default=8.0, help="[yr], 6-11 (default 8)")
     p.add_argument("--out", default="results", help="output directory (default results/)")
-    _with_json(p)
+    with_json(p)
     p.set_defaults(run=_cmd_reproduce)
     return parser
 

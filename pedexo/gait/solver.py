@@ -114,8 +114,8 @@ def interrupts_noted(callback: Any) -> Iterator[None]:
         for signum in (signal.SIGINT, signal.SIGTERM):
             handler = signal.getsignal(signum)
             if callable(handler):
+                signal.signal(signum, note)  # raises off the main thread: nothing to restore
                 previous[signum] = handler
-                signal.signal(signum, note)
     except ValueError:  # not the main thread: signals are not ours to handle
         pass
     try:

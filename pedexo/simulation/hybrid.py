@@ -12,6 +12,11 @@ contact deadline or the end, and hands each event to a named step: :meth:`Hybrid
 :meth:`~HybridRun.on_lasting_contact`, :meth:`~HybridRun.on_push`,
 :meth:`~HybridRun.on_control_tick`, :meth:`~HybridRun.on_end`.
 
+The segments are integrated by the compiled loop (:mod:`pedexo.simulation.compiled_loop`,
+which also takes a sampled controller's ticks inside a segment) when the controller is a
+phase PD law, else by the Python loop (:mod:`pedexo.simulation.integrators`); both run the
+same algorithm, events and contact checks (``SimOptions.compiled``).
+
 Samples (rows of :class:`~pedexo.simulation.Simulation`) are taken every ``sample_time`` (1 ms;
 the control period when a discrete controller runs) and at both sides of every impact and push,
 so that a step's rows run exactly from its post-impact state to its pre-impact state (equal
@@ -39,9 +44,10 @@ from ..dynamics import BipedModel
 from ..errors import InvalidInputError, PedexoError
 from ..gait import Gait
 from .closed_loop import ClosedLoop
+from .compiled_loop import CompiledDormandPrince
 from .controllers import Controller, default_controller
 from .events import CONTACT_OUTCOMES, ContactEpisodes, Event
-from .integrators import OutcomeError, make_integrator
+from .integrators import DormandPrince, OutcomeError, SolveIvp, make_integrator
 from .options import SimOptions
 from .result import RunRecord, Simulation, build_simulation
 
@@ -154,7 +160,17 @@ class HybridRun:
         self.max_impacts = max_impacts
         self.record_samples = record_samples
         self.rec = RunRecord()
-        self.integrator = make_integrator(loop.rhs, o.integrator, o.rtol, o.atol, o.max_step)
+        self.integrator: DormandPrince | SolveIvp | CompiledDormandPrince
+        if loop.compiled is not None:
+            loop.compiled.will_run(self.t_end - self.t0)
+            self.integrator = CompiledDormandPrince(
+                loop.compiled, loop, t0, 1.0 / cast(float, o.control_rate) if loop.discrete else 1.0
+            )
+        else:
+            self.integrator = make_integrator(loop.rhs, o.integrator, o.rtol, o.atol, o.max_step)
+        if isinstance(self.integrator, CompiledDormandPrince):
+            self.integrator.emit_many = self.emit_many
+        self.ticks_inside = isinstance(self.integrator, CompiledDormandPrince) and loop.discrete
         n_grid = math.floor((t_end - t0) / o.sample_time + 1e-9) + 1
         self.grid = (t0 + o.sample_time * np.arange(n_grid)).tolist() if record_samples else []
         # loop.options are validated: contact_grace is a float, control_rate a float when
@@ -175,9 +191,13 @@ class HybridRun:
         try:
             going = self.on_start()
             while going:
+                if self.ticks_inside:  # the compiled loop takes the ticks up to the segment end
+                    cast(CompiledDormandPrince, self.integrator).tick = self.tick
                 self.t, self.x, event = self.integrator.run(
                     self.t, self.x, self.segment_end(), self.loop.observe, self.grid, self.emit
                 )
+                if self.ticks_inside:
+                    self.tick = cast(CompiledDormandPrince, self.integrator).tick
                 going = self.dispatch(event)
         except OutcomeError as stop:
             self.fail(self.integrator.t, stop.outcome, stop.detail)
@@ -188,9 +208,10 @@ class HybridRun:
         return self.finish()
 
     def segment_end(self) -> float:
-        """The next control tick, push, contact deadline or the end, whichever comes first."""
+        """The next control tick, push, contact deadline or the end, whichever comes first
+        (the compiled loop runs the control ticks inside a segment itself)."""
         end = self.t_end
-        if self.loop.discrete:
+        if self.loop.discrete and not self.ticks_inside:
             end = min(end, self.t0 + self.tick * self.period)
         if self.pending_push:
             end = min(end, cast(_Push, self.options.push)[0])
@@ -332,6 +353,17 @@ class HybridRun:
         rec.u.append(self.loop.u_hold if self.loop.discrete else None)
         rec.step.append(self.step)
 
+    def emit_many(self, times: list[float], X: np.ndarray, U: np.ndarray | None) -> None:
+        """Record samples at ``times`` (rows of a fresh X (n, 10); U (n, 4): the held torques
+        of a sampled controller)."""
+        if not self.record_samples:
+            return
+        rec, n = self.rec, len(times)
+        rec.t.extend(times)
+        rec.x.extend(X)
+        rec.u.extend(U if U is not None else [None] * n)
+        rec.step.extend([self.step] * n)
+
     def check(self, when: str) -> bool:
         """Handle event functions already violated at a segment start; False: the run failed."""
         g = self.loop.observe(self.t, self.x)
@@ -359,6 +391,7 @@ class HybridRun:
             "steps": integ.steps,
             "rejected": integ.rejected,
             "evaluations": integ.evaluations,
+            "loop": self.loop.compiled.backend if self.loop.compiled is not None else "python",
         }
         rec.contact_episodes = list(self.episodes.closed)
         rec.u, rec.force, rec.free_acceleration = self.loop.sample_outputs(rec.x, rec.u)
