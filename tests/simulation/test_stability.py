@@ -33,9 +33,12 @@ def _gait8():
 
 @functools.cache
 def _iofl_analysis():
+    # delta 1e-3, not 1e-4: at rtol 1e-8 the step-size choices of the integrator make the
+    # finite differences' noise ~rtol/delta; with 1e-4 the eigenvalue along the manifold moved
+    # by up to 5e-3 when the gait's dq changed by 5e-12 rad/s (1e-5 to 2e-4 with 1e-3)
     gait = _gait8()
     return poincare_analysis(
-        gait.model, gait, IOFL(gait), warmup_steps=0, rtol=1e-8, atol=1e-10, delta=1e-4
+        gait.model, gait, IOFL(gait), warmup_steps=0, rtol=1e-8, atol=1e-10, delta=1e-3
     )
 
 
