@@ -109,7 +109,9 @@ class ParametricTranscription:
         names: one name per constraint row (as :class:`~pedexo.gait.optimization.Transcription`).
         parameter_count: length of the NLP's parameter vector (physics, 4 P reference angles,
             2 speed bounds).
-        solver, progress: the ``nlpsol`` Function and its iteration callback.
+        solver, progress: the ``nlpsol`` Function (cold starts) and its iteration callback.
+        pieces: the SX functions the NLP is assembled from (per point: ``path``,
+            ``path_jac``, ``path_hess``; the whole vector: ``lin*``; the impact: ``bnd*``).
     """
 
     def __init__(self, sym: BipedCasadi, options: GaitOptions) -> None:
@@ -184,69 +186,117 @@ class ParametricTranscription:
             [w, p_sym, speeds, lam_b],
             [ca.triu(ca.hessian(ca.dot(lam_b, g_bnd), w)[0])],
         )
-        w_index = [0, *range(1, 11), *range(1 + nz * (P - 1), 11 + nz * (P - 1))]
+        self._w_index = [0, *range(1, 11), *range(1 + nz * (P - 1), 11 + nz * (P - 1))]
+        self._n_phys, self.nb = n_phys, nb
+        self.ng = npath * P + ndef + nb
+        self.pieces: dict[str, ca.Function] = {
+            "path": path,
+            "path_jac": path_jac,
+            "path_hess": path_hess,
+            "lin": lin,
+            "lin_jac": lin_jac,
+            "lin_hess": lin_hess,
+            "bnd": bnd,
+            "bnd_jac": bnd_jac,
+            "bnd_hess": bnd_hess,
+        }
+        self._path_sx = path
+        self.progress = Progress(nx, self.ng)
+        self.solver = self._assemble()
+        labels = list(_PATH_LABELS) + (list(_LIFTOFF_LABELS) if liftoff else [])
+        self.names: list[str] = [f"{label}@{j}" for j in range(P) for label in labels]
+        self.names += defect_names + self._boundary_names
 
-        # The NLP and its derivative functions, in MX over the pieces.
-        ng = self.ng = npath * P + ndef + nb
+    def use(self, replacements: dict[str, ca.Function]) -> None:
+        """Evaluate some pieces with other functions of the same signature and arithmetic
+        (their C builds, :mod:`pedexo._compile`): re-assembles the derivative functions and
+        :attr:`solver` (the NLP's own graph keeps the SX pieces, which CasADi can
+        differentiate). On an error the pieces stay as they were."""
+        before = self.pieces
+        self.pieces = {**self.pieces, **replacements}
+        try:
+            self.solver = self._assemble()
+        except RuntimeError:
+            self.pieces = before
+            self.solver = self._assemble()
+            raise
+
+    def make_solver(self, **ipopt: Any) -> ca.Function:
+        """Another ``nlpsol`` of this NLP (the same derivative functions), with IPOPT options
+        ``ipopt`` over the gait optimizer's (e.g. ``mu_init`` for warm starts)."""
+        nlp, derivatives = self._nlp
+        return ca.nlpsol(
+            "gait",
+            "ipopt",
+            nlp,
+            {
+                "ipopt": {**ipopt_options(self.options), **ipopt},
+                "print_time": False,
+                "iteration_callback": self.progress,
+                **derivatives,
+                "calc_lam_p": False,
+            },
+        )
+
+    def _assemble(self) -> ca.Function:
+        """The NLP and its derivative functions in MX over the pieces, and its solver."""
+        P, nz, nx, npath, ndef, nb = self.P, self.nz, self.nx, self.npath, self.ndef, self.nb
+        f_ = self.pieces
         x = ca.MX.sym("x", nx)
         p = ca.MX.sym("p", self.parameter_count)
         lf = ca.MX.sym("lam_f")
-        lg = ca.MX.sym("lam_g", ng)
+        lg = ca.MX.sym("lam_g", self.ng)
+        n_phys = self._n_phys
         p_phys = p[:n_phys]
         ref_mx = ca.reshape(p[n_phys : n_phys + 4 * P], 4, P)
         speed_mx = p[n_phys + 4 * P :]
         Z = ca.reshape(x[1:], nz, P)
-        W = x[w_index]
+        W = x[self._w_index]
         shared = [1]  # the physical parameters are the same at every point
-        g_path = ca.vec(path.map("path_map", "serial", P, shared, [])(Z, p_phys))
-        g_lin, f = lin(x, ref_mx)
-        g = ca.vertcat(g_path, g_lin, bnd(W, p_phys, speed_mx))
 
-        blocks_J = ca.diagcat(*([path_jac.sparsity_out(0)] * P))
+        def mapped(name: str, function: ca.Function | None = None):
+            return (function or f_[name]).map(f"{name}_map", "serial", P, shared, [])
+
+        g_lin, f = f_["lin"](x, ref_mx)
+        g_bnd = f_["bnd"](W, p_phys, speed_mx)
+        # the NLP's graph: SX pieces (CasADi differentiates it for its own multipliers)
+        g = ca.vertcat(ca.vec(mapped("path", self._path_sx)(Z, p_phys)), g_lin, g_bnd)
+        # the values IPOPT reads with the Jacobian: the pieces in use (the same numbers)
+        g_used = ca.vertcat(ca.vec(mapped("path")(Z, p_phys)), g_lin, g_bnd)
+
+        blocks_J = ca.diagcat(*([f_["path_jac"].sparsity_out(0)] * P))
         sp_path_J = ca.horzcat(ca.Sparsity(npath * P, 1), blocks_J)
-        J_path = ca.sparsity_cast(
-            path_jac.map("path_jac_map", "serial", P, shared, [])(Z, p_phys), sp_path_J
-        )
-        J_lin, grad_f = lin_jac(x, ref_mx)
-        sp_bnd_J = _placed(bnd_jac.sparsity_out(0), None, w_index, (nb, nx))
-        J_bnd = ca.sparsity_cast(bnd_jac(W, p_phys, speed_mx), sp_bnd_J)
+        J_path = ca.sparsity_cast(mapped("path_jac")(Z, p_phys), sp_path_J)
+        J_lin, grad_f = f_["lin_jac"](x, ref_mx)
+        sp_bnd_J = _placed(f_["bnd_jac"].sparsity_out(0), None, self._w_index, (nb, nx))
+        J_bnd = ca.sparsity_cast(f_["bnd_jac"](W, p_phys, speed_mx), sp_bnd_J)
         J = ca.vertcat(J_path, J_lin, J_bnd)
 
-        blocks_H = ca.diagcat(*([path_hess.sparsity_out(0)] * P))
+        blocks_H = ca.diagcat(*([f_["path_hess"].sparsity_out(0)] * P))
         sp_path_H = ca.diagcat(ca.Sparsity(1, 1), blocks_H)
         lam_path = ca.reshape(lg[: npath * P], npath, P)
-        H_path = ca.sparsity_cast(
-            path_hess.map("path_hess_map", "serial", P, shared, [])(Z, p_phys, lam_path), sp_path_H
-        )
-        H_lin = lin_hess(x, ref_mx, lf, lg[npath * P : npath * P + ndef])
-        sp_bnd_H = _placed(bnd_hess.sparsity_out(0), w_index, w_index, (nx, nx))
-        H_bnd = ca.sparsity_cast(bnd_hess(W, p_phys, speed_mx, lg[npath * P + ndef :]), sp_bnd_H)
+        H_path = ca.sparsity_cast(mapped("path_hess")(Z, p_phys, lam_path), sp_path_H)
+        H_lin = f_["lin_hess"](x, ref_mx, lf, lg[npath * P : npath * P + ndef])
+        w_index = self._w_index
+        sp_bnd_H = _placed(f_["bnd_hess"].sparsity_out(0), w_index, w_index, (nx, nx))
+        lam_b = lg[npath * P + ndef :]
+        H_bnd = ca.sparsity_cast(f_["bnd_hess"](W, p_phys, speed_mx, lam_b), sp_bnd_H)
         H = H_path + H_lin + H_bnd
 
         io = (["x", "p"], ["g", "jac_g_x"])
-        jac_g = ca.Function("nlp_jac_g", [x, p], [g, J], *io)
-        grad = ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"])
-        hess = ca.Function(
-            "nlp_hess_l", [x, p, lf, lg], [H], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
-        )
-        self.progress = Progress(nx, ng)
-        self.solver = ca.nlpsol(
-            "gait",
-            "ipopt",
-            {"x": x, "p": p, "f": f, "g": g},
-            {
-                "ipopt": ipopt_options(options),
-                "print_time": False,
-                "iteration_callback": self.progress,
-                "jac_g": jac_g,
-                "grad_f": grad,
-                "hess_lag": hess,
-                "calc_lam_p": False,
-            },
-        )
-        labels = list(_PATH_LABELS) + (list(_LIFTOFF_LABELS) if liftoff else [])
-        self.names: list[str] = [f"{label}@{j}" for j in range(P) for label in labels]
-        self.names += defect_names + self._boundary_names
+        derivatives = {
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g_used, J], *io),
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
+            "hess_lag": ca.Function(
+                "nlp_hess_l",
+                [x, p, lf, lg],
+                [H],
+                ["x", "p", "lam_f", "lam_g"],
+                ["triu_hess_gamma_x_x"],
+            ),
+        }
+        self._nlp = ({"x": x, "p": p, "f": f, "g": g}, derivatives)
+        return self.make_solver()
 
     def _boundary_rows(
         self, sym: BipedCasadi, w: ca.SX, speeds: ca.SX, options: GaitOptions

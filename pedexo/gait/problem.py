@@ -22,6 +22,14 @@ Built problems live in a process-level cache (:func:`built_problem`, least recen
 in a process shares them. A :class:`GaitProblem` pickles as its options only: a worker process
 builds on its first case and reuses the build for the next ones.
 
+C build: after :data:`COMPILE_AFTER` solves of one built problem, its per-point functions (the
+path constraints, their Jacobian and Hessian: 90 % of the function evaluations) are compiled to
+C in a background thread (:mod:`pedexo._compile`; when a compiler is found) and used from the
+next solve on, and from the first solve in any later process (the build is cached on disk,
+keyed by the structure and this code's source). The C build computes the same numbers bit for
+bit; an IPOPT iteration then takes ≈ 7 instead of ≈ 15 ms. ``PEDEXO_CC=`` (empty) keeps the
+virtual machine.
+
 Warm start: ``solve(..., initial=gait)`` starts IPOPT from a solved neighbour (another child or
 speed group, interpolated onto this problem's points if its mesh differs) with a small initial
 barrier parameter. It converges to the same gait as the cold start, to the solver's tolerance
@@ -30,15 +38,19 @@ barrier parameter. It converges to the same gait as the cold start, to the solve
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import hashlib
 import threading
 import time
 from collections import OrderedDict
+from pathlib import Path
 from typing import Any, cast
 
 import casadi as ca
 import numpy as np
 
+from .._compile import compile_functions, compiler, library_path, load
 from .._version import __version__
 from ..dynamics import BipedCasadi, BipedModel
 from ..dynamics.casadi_twin import structure_key
@@ -48,7 +60,7 @@ from .gait import Gait
 from .options import GaitOptions
 from .parametric import Bounds, ParametricTranscription
 from .reference import reference_gait
-from .solver import Report, active_constraints, ipopt_options, run, violations
+from .solver import Report, active_constraints, run, violations
 from .spatiotemporal import spatiotemporal
 from .verification import verify_open_loop
 
@@ -66,6 +78,29 @@ CACHE_SIZE = 8
 
 WARM_MU_INIT = 1e-6
 """IPOPT's initial barrier parameter for a warm start (cold: IPOPT's default 0.1)."""
+
+COMPILE_AFTER = 3
+"""Solves of one built problem in a process after which its per-point functions are compiled
+to C in the background (a build already cached on disk is used from the first solve)."""
+
+COMPILED_PIECES = ("path", "path_jac", "path_hess")
+"""The pieces of :class:`ParametricTranscription` that the C build replaces."""
+
+_SOURCE = hashlib.sha256(
+    b"".join(
+        (Path(__file__).resolve().parents[1] / name).read_bytes()
+        for name in (
+            "_compile.py",
+            "gait/parametric.py",
+            "gait/collocation.py",
+            "dynamics/casadi_twin.py",
+            "dynamics/casadi_rbd.py",
+            "dynamics/rbd_tree.py",
+        )
+    )
+    + str(getattr(ca, "__version__", "")).encode()
+).hexdigest()
+"""This code's source and CasADi's version: a C build of other graphs is never reused."""
 
 # Options that only set bounds: their values do not change the NLP's expressions.
 _BOUND_ONLY: dict[str, Any] = {
@@ -107,48 +142,71 @@ class BuiltProblem:
         sym: the parametric CasADi twin it was built on.
         transcription: the NLP and its cold-start solver.
         build_time: seconds it took to build [s].
+        key: hash of its structure and this code (the name of its C build).
+        backend: ``"vm"`` (CasADi's virtual machine) or ``"c"`` (the C build).
+        solves: solves so far in this process.
         lock: held during a solve (a CasADi solver is not re-entrant).
     """
 
     sym: BipedCasadi
     transcription: ParametricTranscription
     build_time: float
+    key: str
+    backend: str = "vm"
+    solves: int = 0
     lock: threading.RLock = dataclasses.field(default_factory=threading.RLock)
     _warm: ca.Function | None = None
+    _compiling: threading.Thread | None = None
+    _compiled: list[ca.Function] | None = None
 
     def warm_solver(self) -> ca.Function:
         """The solver for warm starts: the same NLP and derivative functions, IPOPT started
         with the barrier parameter :data:`WARM_MU_INIT` (built on first use, in ms)."""
         with self.lock:
             if self._warm is None:
-                self._warm = self._warm_solver()
+                self._warm = self.transcription.make_solver(mu_init=WARM_MU_INIT)
             return self._warm
 
-    def _warm_solver(self) -> ca.Function:
-        tr, cold = self.transcription, self.transcription.solver
-        x = ca.MX.sym("x", tr.nx)
-        p = ca.MX.sym("p", tr.parameter_count)
-        nlp = {
-            "x": x,
-            "p": p,
-            "f": cold.get_function("nlp_f")(x, p),
-            "g": cold.get_function("nlp_g")(x, p),
-        }
-        ipopt = {**ipopt_options(tr.options), "mu_init": WARM_MU_INIT}
-        return ca.nlpsol(
-            "gait_warm",
-            "ipopt",
-            nlp,
-            {
-                "ipopt": ipopt,
-                "print_time": False,
-                "iteration_callback": tr.progress,
-                "jac_g": cold.get_function("nlp_jac_g"),
-                "grad_f": cold.get_function("nlp_grad_f"),
-                "hess_lag": cold.get_function("nlp_hess_l"),
-                "calc_lam_p": False,
-            },
-        )
+    def use_cached_build(self) -> None:
+        """Switch to the C build now if one is cached on disk."""
+        path = library_path("gait", self.key)
+        if path.exists():
+            pieces = [self.transcription.pieces[name] for name in COMPILED_PIECES]
+            with contextlib.suppress(RuntimeError):  # an unreadable file: the virtual machine
+                self._switch(load(pieces, path))
+
+    def before_solve(self) -> None:
+        """Take a finished background C build into use (holding the lock)."""
+        if self._compiled is not None and self.backend == "vm":
+            self._switch(self._compiled)
+
+    def after_solve(self) -> None:
+        """Count the solve; start the background C build after :data:`COMPILE_AFTER`."""
+        self.solves += 1
+        if (
+            self.backend == "vm"
+            and self._compiling is None
+            and self.solves >= COMPILE_AFTER
+            and compiler() is not None
+        ):
+            pieces = [self.transcription.pieces[name] for name in COMPILED_PIECES]
+
+            def build() -> None:
+                self._compiled = compile_functions(pieces, "gait", self.key)
+
+            self._compiling = threading.Thread(target=build, name=f"pedexo-cc-{self.key[:8]}")
+            self._compiling.start()
+
+    def _switch(self, functions: list[ca.Function]) -> None:
+        """Use the C build (on an error: stay in the virtual machine, and do not retry)."""
+        self._compiled = None
+        try:
+            self.transcription.use(dict(zip(COMPILED_PIECES, functions, strict=True)))
+        except RuntimeError:
+            self._compiling = threading.Thread()  # marks "tried"
+            return
+        self._warm = None
+        self.backend = "c"
 
 
 _CACHE: OrderedDict[tuple, BuiltProblem] = OrderedDict()
@@ -167,9 +225,10 @@ def built_problem(options: GaitOptions, model: BipedModel) -> tuple[BuiltProblem
             return found, False
         started = time.perf_counter()
         sym = BipedCasadi(model, parametric=True)
-        built = BuiltProblem(
-            sym, ParametricTranscription(sym, structural), time.perf_counter() - started
-        )
+        transcription = ParametricTranscription(sym, structural)
+        digest = hashlib.sha256((_SOURCE + repr(key)).encode()).hexdigest()
+        built = BuiltProblem(sym, transcription, time.perf_counter() - started, digest)
+        built.use_cached_build()
         _CACHE[key] = built
         while len(_CACHE) > CACHE_SIZE:
             _CACHE.popitem(last=False)
@@ -273,16 +332,16 @@ class GaitProblem:
         if initial is not None:
             Z0 = np.hstack([initial.q, initial.dq, initial.ddq, initial.u])
             x0 = tr.guess_from(initial.step_period, initial.t, Z0, bounds)
-            sol, stats = _solve(built, built.warm_solver(), x0, p, bounds, progress)
+            sol, stats = _solve(built, True, x0, p, bounds, progress)
             if not _converged(stats, sol, bounds, tr.names):
                 iterations = int(stats.get("iter_count", 0))
                 warm = False
                 x0 = tr.initial_guess(reference, table5, bounds)
-                sol, stats = _solve(built, tr.solver, x0, p, bounds, progress)
+                sol, stats = _solve(built, False, x0, p, bounds, progress)
                 stats["iter_count"] = int(stats.get("iter_count", 0)) + iterations
         else:
             x0 = tr.initial_guess(reference, table5, bounds)
-            sol, stats = _solve(built, tr.solver, x0, p, bounds, progress)
+            sol, stats = _solve(built, False, x0, p, bounds, progress)
         iterations = int(stats.get("iter_count", 0))
         resolves = 0
         if len(passes) > 1 and stats.get("success", False):
@@ -299,7 +358,7 @@ class GaitProblem:
                 x0 = np.concatenate(
                     [first[:1], np.hstack([Z, np.zeros((tr.P, tr.nz - 19))]).ravel()]
                 )
-                sol, stats = _solve(built, tr.solver, x0, p, bounds, progress)
+                sol, stats = _solve(built, False, x0, p, bounds, progress)
                 iterations += int(stats.get("iter_count", 0))
                 resolves = 1
         solved = time.perf_counter()
@@ -339,6 +398,7 @@ class GaitProblem:
             "active_constraints": active,
             "problem_reused": build_time == 0.0,
             "warm_start": warm,
+            "nlp_backend": built.backend,
         }
         angles = np.asarray(reference.evaluate(tr.tau))
         gait = _gait(
@@ -351,17 +411,19 @@ class GaitProblem:
 
 def _solve(
     built: BuiltProblem,
-    solver: ca.Function,
+    warm: bool,
     x0: np.ndarray,
     p: np.ndarray,
     bounds: Bounds,
     progress: Report | None,
 ) -> tuple[dict, dict]:
-    """One IPOPT run of a built problem (holding its lock)."""
-    tr = built.transcription
+    """One IPOPT run of a built problem (holding its lock), warm- or cold-start solver."""
     with built.lock:
+        built.before_solve()
+        tr = built.transcription
+        solver = built.warm_solver() if warm else tr.solver
         tr.progress.reset(progress, bounds.lbg, bounds.ubg)
-        return run(
+        result = run(
             solver,
             tr.progress,
             x0=x0,
@@ -371,6 +433,8 @@ def _solve(
             lbg=bounds.lbg,
             ubg=bounds.ubg,
         )
+        built.after_solve()
+        return result
 
 
 def _converged(stats: dict, sol: dict, bounds: Bounds, names: list[str]) -> bool:
