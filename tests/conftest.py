@@ -33,11 +33,6 @@ def default_gait(age: float = 8):
     return optimize_gait(BipedModel.from_child(child, fit), child, fit=fit)
 
 
-@pytest.fixture(scope="session")
-def child8() -> pedexo.Child:
-    return pedexo.Child.from_age(8)
-
-
 @functools.cache
 def paper_gait(age: float = 8):
     """The paper-mode gait (``GaitOptions.paper()``) of the average child of ``age`` (built
@@ -47,6 +42,10 @@ def paper_gait(age: float = 8):
 
     child = pedexo.Child.from_age(age)
     fit = pedexo.fit_exoskeleton(child)
-    return optimize_gait(
-        BipedModel.from_child(child, fit), child, fit=fit, options=GaitOptions.paper()
-    )
+    model = BipedModel.from_child(child, fit)
+    return optimize_gait(model, child, fit=fit, options=GaitOptions.paper())
+
+
+@pytest.fixture(scope="session")
+def child8() -> pedexo.Child:
+    return pedexo.Child.from_age(8)

@@ -7,10 +7,14 @@ S is 9-dimensional; it is charted by dropping the coordinate q_j with the larges
 at the first guess (the dropped angle is recovered from E_v(q) = 0 by Newton's method), so
 the chart keeps the other four angles and the five rates.
 
-A periodic gait of the closed loop is a fixed point z* = P(z*). It is found by Newton's method
-on P(z) − z with the Jacobian by central finite differences (a chord iteration: the Jacobian is
-computed once at the guess and again at the solution); the gait is locally exponentially stable
-when every eigenvalue of ∂P/∂z at z* lies inside the unit circle (spectral radius < 1).
+A periodic gait of the closed loop is a fixed point z* = P(z*), found by damped Newton
+iterations on P(z) − z; the gait is locally exponentially stable when every eigenvalue of
+∂P/∂z at z* lies inside the unit circle (spectral radius < 1). ∂P/∂z comes from exact
+sensitivities by default (``method="exact"``, :mod:`pedexo.simulation.sensitivity`: the
+variational equations of the swing phase, the saltation at S and the impact map's Jacobian,
+chained with the chart's), or from central finite differences of P (``method="fd"``: a chord
+iteration, the Jacobian computed once at the guess and again at the solution; 2 × 9 maps per
+Jacobian); both Newton solvers are in :mod:`pedexo.simulation.newton`.
 """
 
 from __future__ import annotations
@@ -23,15 +27,19 @@ from typing import Any, cast
 import numpy as np
 
 from ..dynamics import BipedModel
-from ..errors import InvalidInputError, SolverError
+from ..errors import InvalidInputError, OutOfRangeError, SolverError
 from ..gait import Gait
 from .closed_loop import ClosedLoop
 from .controllers import Controller, default_controller
 from .hybrid import run_hybrid
+from .jacobians import ClosedLoopJacobian, ImpactJacobian
+from .newton import FixedPoint, fixed_point, fixed_point_exact, jacobian_fd
 from .options import SimOptions
 from .result import RunRecord, build_simulation
+from .sensitivity import SwingTrajectory, integrate_swing, swing_record, swing_sensitivity
 
 __all__ = [
+    "METHODS",
     "FixedPoint",
     "PoincareResult",
     "fixed_point",
@@ -41,125 +49,14 @@ __all__ = [
 ]
 
 
-def jacobian_fd(
-    fun: Callable[[np.ndarray], np.ndarray], z: np.ndarray, delta: float | np.ndarray = 1e-5
-) -> np.ndarray:
-    """Central finite-difference Jacobian of ``fun`` at z; step ``delta`` × max(1, |z_i|)."""
-    z = np.asarray(z, dtype=float)
-    steps = np.broadcast_to(np.asarray(delta, dtype=float), z.shape) * np.maximum(1.0, np.abs(z))
-    columns = []
-    for i in range(len(z)):
-        e = np.zeros_like(z)
-        e[i] = steps[i]
-        columns.append((np.asarray(fun(z + e)) - np.asarray(fun(z - e))) / (2 * steps[i]))
-    return np.column_stack(columns)
+METHODS = ("exact", "fd")
+"""How :func:`poincare_analysis` differentiates the return map."""
 
-
-@dataclass(frozen=True)
-class FixedPoint:
-    """Result of :func:`fixed_point`: z* (n,), ∂P/∂z at z* (n × n), iterations, |P(z*) − z*|."""
-
-    z: np.ndarray
-    jacobian: np.ndarray
-    iterations: int
-    residual: float
-    map_evaluations: int
-
-
-def fixed_point(
-    step_map: Callable[[np.ndarray], np.ndarray],
-    z0: np.ndarray,
-    *,
-    tol: float = 1e-9,
-    max_iterations: int = 20,
-    delta: float | np.ndarray = 1e-5,
-    reuse: float = 1e-5,
-    progress: Callable[[str], None] | None = None,
-) -> FixedPoint:
-    """Fixed point of a map by Newton's method with finite-difference Jacobians.
-
-    Chord iterations ``z ← z − α (J − I)⁻¹ (P(z) − z)`` with J from :func:`jacobian_fd` at the
-    guess; J is refreshed when an iteration fails to halve the residual. The step α starts at
-    1 and is halved (down to 1/64) while the map fails there (the closed loop falls or stalls
-    before the next impact: a full step from a far guess can leave the map's domain) or the
-    residual does not decrease. The returned Jacobian
-    is computed at the solution, unless the last one was computed within ``reuse`` × max(1,
-    |z|) of it (then it is used as is: the difference is below the finite-difference error).
-
-    Raises:
-        SolverError: no convergence within ``max_iterations``, or J − I singular; the message
-            gives the largest |eigenvalue| of the last Jacobian (≈ 1 means a fold: the fixed
-            point is degenerate or does not exist nearby).
-
-    ``progress(line)`` hears of every Jacobian and Newton iteration.
-    """
-    say = progress if progress is not None else (lambda line: None)
-    z = np.array(z0, dtype=float)
-    n = len(z)
-    evaluations = 0
-
-    def P(v):
-        nonlocal evaluations
-        evaluations += 1
-        return np.asarray(step_map(v), dtype=float)
-
-    def jac(v):
-        nonlocal evaluations
-        evaluations += 2 * n
-        return jacobian_fd(step_map, v, delta)
-
-    def failure(message: str, status: str) -> SolverError:
-        radius = (
-            float(np.max(np.abs(np.linalg.eigvals(J_last)))) if J_last is not None else math.nan
-        )
-        return SolverError(
-            f"Poincaré fixed point: {message} (residual {residual:.3g}; largest "
-            f"|eigenvalue| of the last Jacobian {radius:.4f})",
-            status=status,
-        )
-
-    F = P(z) - z
-    residual = float(np.max(np.abs(F)))
-    J = J_last = None
-    z_J = z
-    iterations = 0
-    while residual > tol:
-        if iterations >= max_iterations:
-            raise failure(f"no convergence in {max_iterations} iterations", "max_iterations")
-        if J is None:
-            say(f"      Jacobian of the return map ({2 * n} steps)")
-            J = J_last = jac(z)
-            z_J = z.copy()
-        try:
-            dz = np.linalg.solve(J - np.eye(n), -F)
-        except np.linalg.LinAlgError:
-            raise failure("J − I is singular (an eigenvalue at 1)", "singular") from None
-        scale = 1.0  # damped: halve the step while the map fails or the residual grows
-        while True:
-            z_new = z + scale * dz
-            try:
-                F_new = P(z_new) - z_new
-                r_new = float(np.max(np.abs(F_new)))
-            except SolverError:
-                r_new = math.inf
-            if r_new < residual or scale <= 1.0 / 64:
-                break
-            scale *= 0.5
-        if not math.isfinite(r_new):
-            raise failure("the map fails along the Newton direction", "map_failed")
-        iterations += 1
-        say(f"      Newton iteration {iterations}: residual {r_new:.3g}")
-        if r_new > 0.5 * residual:
-            J = None  # refresh the Jacobian next time
-        z, F, residual = z_new, F_new, r_new
-    near = J_last is not None and np.all(np.abs(z - z_J) <= reuse * np.maximum(1.0, np.abs(z)))
-    return FixedPoint(
-        z=z,
-        jacobian=cast(np.ndarray, J_last) if near else jac(z),  # near: J_last is set
-        iterations=iterations,
-        residual=residual,
-        map_evaluations=evaluations,
-    )
+SENSITIVITY_STEPS = (1e-3, 5e-4)
+"""Largest steps [s] of the variational equations' Runge–Kutta grid: Newton's Jacobians, and
+the default of the Jacobian at the fixed point. On the 8-year-old's default and paper-mode
+gaits the eigenvalues are within 3e-5 (1 ms) and 3e-6 (0.5 ms) of converged ones (fourth
+order: 3e-7 at 0.25 ms), the entries of ∂P/∂z within 2e-4 and 1.5e-5 (relative)."""
 
 
 @dataclass(frozen=True)
@@ -178,6 +75,11 @@ class PoincareResult:
         impact: impulse and validity of the impact at x*; contact: stance-contact margins
             over the periodic step.
         options: the simulation options of the map.
+        method: how the Jacobian was computed (:data:`METHODS`); sensitivity: for
+            ``"exact"``, how the controller was differentiated (``controller_derivative``:
+            ``"analytic"``, ``"controller jacobian"`` or ``"finite differences"``), the
+            Jacobian evaluations and the variational grid's steps [s]; for ``"fd"``, why the
+            exact method was not used (``fallback``), if it was asked for.
     """
 
     fixed_point: np.ndarray
@@ -195,6 +97,8 @@ class PoincareResult:
     impact: dict[str, Any] = field(default_factory=dict)
     contact: dict[str, Any] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
+    method: str = "fd"
+    sensitivity: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (eigenvalues as [real, imag] pairs)."""
@@ -216,6 +120,8 @@ class PoincareResult:
             },
             "contact": self.contact,
             "options": self.options,
+            "method": self.method,
+            "sensitivity": self.sensitivity,
         }
 
 
@@ -231,6 +137,16 @@ class _Chart:
 
     def to_z(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=float)[self.keep]
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """dx/dz (10 × 9) at x on S: the kept coordinates, and ∂q_j/∂z = −∇E_v/(∂E_v/∂q_j)."""
+        grad = self.model.swing_foot_jacobian(x[:5])[1]
+        D = np.zeros((10, 9))
+        D[self.keep, np.arange(9)] = 1.0
+        for col, i in enumerate(self.keep):
+            if i < 5:
+                D[self.j, col] = -grad[i] / grad[self.j]
+        return D
 
     def to_x(self, z: np.ndarray) -> np.ndarray:
         x = np.empty(10)
@@ -263,6 +179,8 @@ def poincare_analysis(
     delta: float = 1e-5,
     rtol: float = 1e-9,
     atol: float = 1e-11,
+    method: str = "exact",
+    sensitivity_step: float = SENSITIVITY_STEPS[1],
     progress: Callable[[str], None] | None = None,
     **sim_options: Any,
 ) -> PoincareResult:
@@ -280,11 +198,23 @@ def poincare_analysis(
             fixed 2 steps may be so far that Newton's first step leaves the map's domain.
         tol: Newton tolerance on max |P(z) − z| [rad, rad/s]; default 1000 × rtol, above the
             integration noise of the map (≈ 1e2–1e3 × rtol on the rates).
-        delta: relative finite-difference step.
-        rtol, atol: integrator tolerances of the map (tight: the Jacobian is a difference
-            quotient of it). For the 8-year-old's gait under the paper's PD law the
-            eigenvalues agree to 1e-4 between rtol 1e-9 (≈ 17 s) and 1e-10 (≈ 24 s), and to
-            5e-4 at rtol 1e-8 with ``delta=1e-4`` (≈ 9 s).
+        delta: relative finite-difference step (``method="fd"``).
+        rtol, atol: integrator tolerances of the map (for ``"fd"`` tight: the Jacobian is a
+            difference quotient of it). For the 8-year-old's gait under the paper's PD law
+            the finite-difference eigenvalues agree to 1e-4 between rtol 1e-9 and 1e-10, and
+            to 5e-4 at rtol 1e-8 with ``delta=1e-4``; the exact ones to 1e-8 between rtol
+            1e-8 and 1e-10 (default gait), and they are within 3e-6 of converged ones.
+        method: ``"exact"`` (default): damped Newton iterations with exact Jacobians from
+            the sensitivities of :mod:`pedexo.simulation.sensitivity`; the steps are
+            integrated by :func:`~pedexo.simulation.sensitivity.integrate_swing` (the hybrid
+            loop's integrator, events and checks, steps ended at the controller's knots),
+            the warm-up at rtol 1e-6 (it only makes the guess; its last step is Newton's
+            first). Rocker feet and saturated torques (kinks the variational equations do not
+            follow) fall back to ``"fd"`` (``sensitivity["fallback"]`` says why). ``"fd"``:
+            central differences of the hybrid loop's map (2 × 9 maps per Jacobian).
+        sensitivity_step: largest step [s] of the variational equations' grid for the
+            Jacobian at the fixed point (``"exact"``; Newton's own use
+            ``SENSITIVITY_STEPS[0]``).
         progress: called with a line per Jacobian and Newton iteration.
         **sim_options: further options of :func:`pedexo.simulate` (saturation, friction,
             reflected inertia, a different ``ground_friction``...). The contact checks are on
@@ -321,11 +251,24 @@ def poincare_analysis(
             )
         return rec
 
+    if method not in METHODS:
+        raise InvalidInputError("method", method, f"one of {METHODS}")
+    sensitivity_step = OutOfRangeError.check("sensitivity_step", sensitivity_step, 1e-6, 0.05, "s")
+    fallback = _exact_unavailable(loop) if method == "exact" else None
+    exact = method == "exact" and fallback is None
+    first = None  # a first Newton step's data, from the warm-up
     if x0 is None and warmup_steps == "settle":
-        x0, settled = _settle(loop, x_start, max_time, settle_tol, max_warmup_steps)
+        # the warm-up only makes Newton's guess: the exact method (whose Newton converges
+        # fast) settles at everyday tolerances
+        settle_loop = loop
+        if exact and rtol < 1e-6:
+            settle_loop = ClosedLoop(model, controller, options.replace(rtol=1e-6, atol=1e-8))
+        x0, settled, first = _settle(
+            settle_loop, x_start, max_time, settle_tol, max_warmup_steps, swing=exact
+        )
         if progress is not None:
             progress(f"      settled after {settled} steps (periods within {settle_tol:g} s)")
-    elif isinstance(warmup_steps, str):
+    elif isinstance(warmup_steps, str) and warmup_steps != "settle":
         raise InvalidInputError("warmup_steps", warmup_steps, "'settle' or a number of steps")
     if x0 is None:
         warmup_steps = cast(int, warmup_steps)  # "settle" has set x0, another str raised
@@ -358,17 +301,47 @@ def poincare_analysis(
 
     if tol is None:
         tol = 1e3 * rtol
-    solution = fixed_point(
-        step_map,
-        chart.to_z(x0),
-        tol=tol,
-        max_iterations=max_iterations,
-        delta=delta,
-        progress=progress,
-    )
+    sensitivity: dict[str, Any] = {}
+    if exact:
+        exact_map = _ExactMap(loop, chart, max_time)
+        start = None
+        if first is not None:  # Newton starts one warm-up step earlier, whose map is known
+            start = (chart.to_z(first[0]), chart.to_z(first[1].x_minus), first)
+        solution, (_, traj) = fixed_point_exact(
+            exact_map,
+            chart.to_z(x0),
+            rtol=rtol,
+            start=start,
+            tol=tol,
+            max_iterations=max_iterations,
+            steps=(max(SENSITIVITY_STEPS[0], sensitivity_step), sensitivity_step),
+            progress=progress,
+        )
+        x_plus, impact = loop.impact(chart.to_x(solution.z))
+        rec = swing_record(loop, traj)
+        sensitivity = {
+            "controller_derivative": exact_map.jac.controller_derivative,
+            "jacobian_evaluations": exact_map.jacobians,
+            "rhs_jacobians": exact_map.jac.evaluations,
+            "steps": [max(SENSITIVITY_STEPS[0], sensitivity_step), sensitivity_step],
+        }
+    else:
+        if fallback is not None:
+            sensitivity = {"fallback": fallback}
+            if progress is not None:
+                progress(f"      finite differences: {fallback}")
+        solution = fixed_point(
+            step_map,
+            chart.to_z(x0),
+            tol=tol,
+            max_iterations=max_iterations,
+            delta=delta,
+            progress=progress,
+        )
+        x_star = chart.to_x(solution.z)
+        x_plus, impact = loop.impact(x_star)
+        rec = run_step(x_plus, record=True)
     x_star = chart.to_x(solution.z)
-    x_plus, impact = loop.impact(x_star)
-    rec = run_step(x_plus, record=True)
     sim = build_simulation(rec, model, gait, loop.controller, loop.options)
     eig = np.linalg.eigvals(solution.jacobian)
     eig = eig[np.argsort(-np.abs(eig), kind="stable")]
@@ -400,28 +373,94 @@ def poincare_analysis(
         impact=impact_info,
         contact=sim.contact_margins(),
         options=loop.options.to_dict(),
+        method="exact" if exact else "fd",
+        sensitivity=sensitivity,
     )
 
 
+def _exact_unavailable(loop: ClosedLoop) -> str | None:
+    """Why the exact sensitivities do not apply to the loop (None: they do)."""
+    if loop.model.foot_radius:
+        return "rocker feet (the exact sensitivities pin a point foot)"
+    if loop.options.saturate:
+        return "saturated torques (their kinks are not followed by the variational equations)"
+    return None
+
+
+class _ExactMap:
+    """P(z) by :func:`integrate_swing` and ∂P/∂z = S_out Φ⁻ DΔ C_in by the sensitivities."""
+
+    def __init__(self, loop: ClosedLoop, chart: _Chart, max_time: float):
+        self.loop, self.chart, self.max_time = loop, chart, max_time
+        self.jac = ClosedLoopJacobian(loop)
+        self.impact_jacobian = ImpactJacobian(loop.model)
+        self.evaluations = 0
+        self.jacobians = 0
+
+    def value(
+        self, z: np.ndarray, rtol: float | None = None
+    ) -> tuple[np.ndarray, tuple[np.ndarray, SwingTrajectory]]:
+        """(P(z), what :meth:`jacobian` needs), at ``rtol`` (default the loop's; atol
+        scaled with it)."""
+        self.evaluations += 1
+        x_minus = self.chart.to_x(z)
+        x_plus, _ = self.loop.impact(x_minus)
+        o = self.loop.options
+        rtol = o.rtol if rtol is None else rtol
+        traj = integrate_swing(
+            self.loop, x_plus, self.max_time, rtol=rtol, atol=o.atol * rtol / o.rtol
+        )
+        return self.chart.to_z(traj.x_minus), (x_minus, traj)
+
+    def jacobian(self, data: tuple[np.ndarray, SwingTrajectory], step: float) -> np.ndarray:
+        """∂P/∂z (9 × 9) of the evaluation ``data``, Φ on a grid of steps ≤ ``step`` [s]."""
+        self.jacobians += 1
+        x_minus, traj = data
+        Phi0 = self.impact_jacobian(x_minus) @ self.chart.jacobian(x_minus)
+        return swing_sensitivity(self.jac, traj, Phi0, step)[self.chart.keep]
+
+
 def _settle(
-    loop: ClosedLoop, x_start: np.ndarray, max_time: float, tol: float, max_steps: int
-) -> tuple[np.ndarray, int]:
-    """(pre-impact state, steps) once two consecutive step periods differ by less than tol."""
+    loop: ClosedLoop,
+    x_start: np.ndarray,
+    max_time: float,
+    tol: float,
+    max_steps: int,
+    swing: bool = False,
+) -> tuple[np.ndarray, int, tuple[np.ndarray, SwingTrajectory] | None]:
+    """(pre-impact state, steps, the last step) once two consecutive step periods differ by
+    less than tol. ``swing``: the steps by :func:`integrate_swing` (the same checks as the
+    hybrid loop), and the last step is (its initial pre-impact state, its trajectory), the
+    data of a first exact Newton step; else by the hybrid loop, and the last step is None."""
     previous = None
     x = x_start
+    x_before = None
+    last = None
     for k in range(1, max_steps + 1):
-        rec = run_hybrid(loop, x, 0.0, max_time, max_impacts=1, record_samples=False)
-        if not rec.impacts or rec.outcome != "completed":
-            raise SolverError(
-                f"Poincaré warm-up failed after {k - 1} steps: {rec.outcome} {rec.detail}",
-                status=rec.outcome,
-            )
-        period = float(rec.impacts[0]["time"])
-        x_minus, x = rec.impacts[0]["x_minus"], rec.impacts[0]["x_plus"]
+        if swing:
+            try:
+                traj = integrate_swing(loop, x, max_time)
+            except SolverError as error:
+                raise SolverError(
+                    f"Poincaré warm-up failed after {k - 1} steps: {error}", status=error.status
+                ) from None
+            period, x_minus = traj.time, traj.x_minus
+            last = (x_before, traj) if x_before is not None else None
+            x_before = x_minus
+            x, _ = loop.impact(x_minus)
+        else:
+            rec = run_hybrid(loop, x, 0.0, max_time, max_impacts=1, record_samples=False)
+            if not rec.impacts or rec.outcome != "completed":
+                raise SolverError(
+                    f"Poincaré warm-up failed after {k - 1} steps: {rec.outcome} {rec.detail}",
+                    status=rec.outcome,
+                )
+            period = float(rec.impacts[0]["time"])
+            x_minus, x = rec.impacts[0]["x_minus"], rec.impacts[0]["x_plus"]
         if previous is not None and abs(period - previous) < tol:
-            return x_minus, k
+            return x_minus, k, last
         previous = period
-    return x_minus, max_steps
+    return x_minus, max_steps, last
 
 
 def zero_dynamics_eigenvalue(model: BipedModel, x_minus: np.ndarray) -> float:
