@@ -156,9 +156,11 @@ def casadi_cases() -> list[Case]:
 
 def optimization_cases() -> list[Case]:
     """optimize_gait cold (fresh process cache: build + solve + check), a new child on the
-    reused build (cold start), and a library case (warm start from a solved neighbour),
-    beside the direct build of the same NLP (numbers baked in, CasADi's own derivatives:
-    the pre-issue-12 path) measured in the same run."""
+    reused build (cold start), and a library case (warm start from a solved neighbour), each
+    with the NLP's per-point pieces in C (cached build, :mod:`pedexo.native`) and in CasADi's
+    virtual machine (``PEDEXO_CC=``: no compiler, e.g. the first run on a machine), beside the
+    direct build of the same NLP (numbers baked in, CasADi's own derivatives: the
+    pre-issue-12 path) measured in the same run."""
     from pedexo.gait import GaitProblem
     from pedexo.gait.optimization import direct_solution
     from pedexo.gait.problem import clear_problem_cache
@@ -168,18 +170,27 @@ def optimization_cases() -> list[Case]:
     child9 = pedexo.Child.from_age(9)
     fit9 = pedexo.fit_exoskeleton(child9)
     model9 = pedexo.BipedModel.from_child(child9, fit9)
-    runs: dict[str, list[dict[str, float]]] = {"cold": [], "reused": [], "warm": [], "peer": []}
+    compiled = _compile_gait_pieces(model)
+    print(f"optimize: C build of the NLP pieces cached: {compiled}")
+    kinds = ("cold", "reused", "warm", "cold vm", "warm vm", "peer")
+    runs: dict[str, list[dict[str, float]]] = {kind: [] for kind in kinds}
+
+    def timed(kind: str, fn: Callable[[], pedexo.Gait]) -> pedexo.Gait:
+        start = time.perf_counter()
+        gait = fn()
+        runs[kind].append({**gait.stats, "end_to_end": time.perf_counter() - start})
+        return gait
+
     for _ in range(5):
-        clear_problem_cache()
-        start = time.perf_counter()
-        gait = pedexo.optimize_gait(model, child, fit=fit)
-        runs["cold"].append({**gait.stats, "end_to_end": time.perf_counter() - start})
-        start = time.perf_counter()
-        cold9 = GaitProblem().solve(model9, child9, fit=fit9)
-        runs["reused"].append({**cold9.stats, "end_to_end": time.perf_counter() - start})
-        start = time.perf_counter()
-        warm9 = GaitProblem().solve(model9, child9, initial=gait, fit=fit9)
-        runs["warm"].append({**warm9.stats, "end_to_end": time.perf_counter() - start})
+        for suffix, wrap in (("", lambda fn: fn), (" vm", _without_compiler)):
+            clear_problem_cache()
+            gait = timed("cold" + suffix, wrap(lambda: pedexo.optimize_gait(model, child, fit=fit)))
+            if not suffix:
+                timed("reused", lambda: GaitProblem().solve(model9, child9, fit=fit9))
+            timed(
+                "warm" + suffix,
+                wrap(lambda g=gait: GaitProblem().solve(model9, child9, initial=g, fit=fit9)),
+            )
         start = time.perf_counter()
         _, _, stats = direct_solution(
             model, child, options=pedexo.GaitOptions(min_liftoff_margin=None)
@@ -187,7 +198,7 @@ def optimization_cases() -> list[Case]:
         stats["end_to_end"] = time.perf_counter() - start
         stats["iterations"] = stats["iter_count"]
         runs["peer"].append(stats)
-    for run in (runs["cold"], runs["reused"], runs["warm"], runs["peer"]):
+    for run in runs.values():
         for r in run:
             r["per_iteration"] = r["solve_time"] / max(1, r["iterations"])
     check = median_time(lambda: verify_open_loop(gait, model, gait_options(gait)), min_time=0.5)
@@ -195,16 +206,23 @@ def optimization_cases() -> list[Case]:
     def med(kind: str, key: str) -> float:
         return statistics.median(r[key] for r in runs[kind])
 
+    backends = {
+        kind: sorted({str(r.get("nlp_backend", "-")) for r in runs[kind]}) for kind in kinds
+    }
     rows = [
         (
             "optimize: optimize_gait cold (build + solve + check)",
             med("cold", "end_to_end"),
             "<= 0.8 s",
         ),
-        ("  NLP build", med("cold", "build_time"), ""),
+        ("  NLP build (C pieces loaded from the cache)", med("cold", "build_time"), ""),
         ("  IPOPT solve", med("cold", "solve_time"), ""),
         ("  per IPOPT iteration", med("cold", "per_iteration"), ""),
         ("  open-loop check (verify_open_loop)", check, ""),
+        ("  CasADi's virtual machine (no C compiler)", med("cold vm", "end_to_end"), ""),
+        ("    NLP build", med("cold vm", "build_time"), ""),
+        ("    IPOPT solve", med("cold vm", "solve_time"), ""),
+        ("    per IPOPT iteration", med("cold vm", "per_iteration"), ""),
         ("optimize: new child, reused build, cold start", med("reused", "end_to_end"), ""),
         (
             "optimize: library case (reused build, warm start)",
@@ -212,6 +230,8 @@ def optimization_cases() -> list[Case]:
             "<= 0.3 s",
         ),
         ("  IPOPT solve (warm)", med("warm", "solve_time"), ""),
+        ("  CasADi's virtual machine (no C compiler)", med("warm vm", "end_to_end"), ""),
+        ("    IPOPT solve (warm)", med("warm vm", "solve_time"), ""),
         ("  peer: direct build (numbers baked in, CasADi AD)", med("peer", "end_to_end"), ""),
         ("    build", med("peer", "build_time"), ""),
         ("    IPOPT solve", med("peer", "solve_time"), ""),
@@ -219,15 +239,34 @@ def optimization_cases() -> list[Case]:
     ]
     for label, value, target in rows:
         print(f"{label:60s} {_format(value):>11s}  {target}")
-    for kind in ("cold", "reused", "warm", "peer"):
-        print(f"{'  iterations ' + kind:60s} {med(kind, 'iterations'):>11.0f}")
+    for kind in kinds:
+        label = f"  iterations {kind} (NLP pieces: {', '.join(backends[kind])})"
+        print(f"{label:60s} {med(kind, 'iterations'):>11.0f}")
     ratio = med("peer", "per_iteration") / med("cold", "per_iteration")
     print(f"{'  per-iteration speed-up over the direct build':60s} {ratio:>10.2f}x")
+    ratio = med("cold vm", "per_iteration") / med("cold", "per_iteration")
+    print(f"{'  per-iteration speed-up of the C pieces over the VM':60s} {ratio:>10.2f}x")
     try:
         import pydrake  # noqa: F401
     except ImportError:
         print(f"{'  peer: Drake DirectCollocation':60s} {'(pydrake not installed)':>11s}")
     return []
+
+
+def _compile_gait_pieces(model: pedexo.BipedModel) -> bool:
+    """Compile (or find cached) the C build of the default options' NLP pieces, both passes,
+    before anything is timed; False when there is no compiler."""
+    import dataclasses
+
+    from pedexo import native
+    from pedexo.gait.problem import built_problem
+
+    done = True
+    options = pedexo.GaitOptions()
+    for opts in (dataclasses.replace(options, min_liftoff_margin=None), options):
+        built, _ = built_problem(opts, model)
+        done &= native.compile_functions(built.pieces(), "gait", built.key) is not None
+    return done
 
 
 def gait_options(gait: pedexo.Gait) -> pedexo.GaitOptions:
@@ -236,7 +275,8 @@ def gait_options(gait: pedexo.Gait) -> pedexo.GaitOptions:
 
 
 def _without_compiler(fn: Callable[[], object]) -> Callable[[], object]:
-    """``fn`` with ``PEDEXO_CC`` empty: the compiled loop stays in CasADi's virtual machine."""
+    """``fn`` with ``PEDEXO_CC`` empty: the compiled loop and a gait NLP built inside ``fn``
+    stay in CasADi's virtual machine."""
 
     def run() -> object:
         before = os.environ.get("PEDEXO_CC")

@@ -209,7 +209,7 @@ class ParametricTranscription:
 
     def use(self, replacements: dict[str, ca.Function]) -> None:
         """Evaluate some pieces with other functions of the same signature and arithmetic
-        (their C builds, :mod:`pedexo._compile`): re-assembles the derivative functions and
+        (their C builds, :mod:`pedexo.native`): re-assembles the derivative functions and
         :attr:`solver` (the NLP's own graph keeps the SX pieces, which CasADi can
         differentiate). On an error the pieces stay as they were."""
         before = self.pieces

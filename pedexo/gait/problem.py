@@ -24,7 +24,7 @@ builds on its first case and reuses the build for the next ones.
 
 C build: after :data:`COMPILE_AFTER` solves of one built problem, its per-point functions (the
 path constraints, their Jacobian and Hessian: 90 % of the function evaluations) are compiled to
-C in a background thread (:mod:`pedexo._compile`; when a compiler is found) and used from the
+C in a background thread (:mod:`pedexo.native`; when a compiler is found) and used from the
 next solve on, and from the first solve in any later process (the build is cached on disk,
 keyed by the structure and this code's source). The C build computes the same numbers bit for
 bit; an IPOPT iteration then takes ≈ 7 instead of ≈ 15 ms. ``PEDEXO_CC=`` (empty) keeps the
@@ -38,7 +38,6 @@ barrier parameter. It converges to the same gait as the cold start, to the solve
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import hashlib
 import threading
@@ -50,7 +49,7 @@ from typing import Any, cast
 import casadi as ca
 import numpy as np
 
-from .._compile import compile_functions, compiler, library_path, load
+from .. import native
 from .._version import __version__
 from ..dynamics import BipedCasadi, BipedModel
 from ..dynamics.casadi_twin import structure_key
@@ -90,7 +89,7 @@ _SOURCE = hashlib.sha256(
     b"".join(
         (Path(__file__).resolve().parents[1] / name).read_bytes()
         for name in (
-            "_compile.py",
+            "native.py",
             "gait/parametric.py",
             "gait/collocation.py",
             "dynamics/casadi_twin.py",
@@ -144,7 +143,8 @@ class BuiltProblem:
         build_time: seconds it took to build [s].
         key: hash of its structure and this code (the name of its C build).
         backend: ``"vm"`` (CasADi's virtual machine) or ``"c"`` (the C build).
-        solves: solves so far in this process.
+        solves: solves so far in this process (the C build is started at the
+            :data:`COMPILE_AFTER`-th).
         lock: held during a solve (a CasADi solver is not re-entrant).
     """
 
@@ -157,7 +157,6 @@ class BuiltProblem:
     lock: threading.RLock = dataclasses.field(default_factory=threading.RLock)
     _warm: ca.Function | None = None
     _compiling: threading.Thread | None = None
-    _compiled: list[ca.Function] | None = None
 
     def warm_solver(self) -> ca.Function:
         """The solver for warm starts: the same NLP and derivative functions, IPOPT started
@@ -167,43 +166,43 @@ class BuiltProblem:
                 self._warm = self.transcription.make_solver(mu_init=WARM_MU_INIT)
             return self._warm
 
-    def use_cached_build(self) -> None:
-        """Switch to the C build now if one is cached on disk."""
-        path = library_path("gait", self.key)
-        if path.exists():
-            pieces = [self.transcription.pieces[name] for name in COMPILED_PIECES]
-            with contextlib.suppress(RuntimeError):  # an unreadable file: the virtual machine
-                self._switch(load(pieces, path))
+    def pieces(self) -> list[ca.Function]:
+        """The functions the C build replaces (:data:`COMPILED_PIECES`), in the VM."""
+        return [self.transcription.pieces[name] for name in COMPILED_PIECES]
+
+    def use_cached_build(self) -> bool:
+        """Switch to the C build if one is cached on disk (and a compiler is set); True when
+        the C build is in use."""
+        if self.backend == "vm":
+            built = native.load_cached(self.pieces(), "gait", self.key)
+            if built is not None:
+                self._switch(built)
+        return self.backend == "c"
 
     def before_solve(self) -> None:
         """Take a finished background C build into use (holding the lock)."""
-        if self._compiled is not None and self.backend == "vm":
-            self._switch(self._compiled)
+        if self._compiling is not None and not self._compiling.is_alive():
+            self._compiling = None
+            self.use_cached_build()  # (a failed compiler: the VM stays; not tried again)
 
     def after_solve(self) -> None:
-        """Count the solve; start the background C build after :data:`COMPILE_AFTER`."""
+        """Count the solve; after :data:`COMPILE_AFTER` generate the C source (≈ 50 ms) and
+        start the compiler in a background thread (the thread runs only the compiler; the
+        library is loaded by :meth:`before_solve`, under the lock)."""
         self.solves += 1
-        if (
-            self.backend == "vm"
-            and self._compiling is None
-            and self.solves >= COMPILE_AFTER
-            and compiler() is not None
-        ):
-            pieces = [self.transcription.pieces[name] for name in COMPILED_PIECES]
-
-            def build() -> None:
-                self._compiled = compile_functions(pieces, "gait", self.key)
-
-            self._compiling = threading.Thread(target=build, name=f"pedexo-cc-{self.key[:8]}")
-            self._compiling.start()
+        if self.backend == "vm" and self._compiling is None and self.solves == COMPILE_AFTER:
+            pending = native.generate_source(self.pieces(), "gait", self.key)
+            if pending is not None:
+                self._compiling = threading.Thread(
+                    target=pending.run, name=f"pedexo-cc-{self.key[:8]}"
+                )
+                self._compiling.start()
 
     def _switch(self, functions: list[ca.Function]) -> None:
-        """Use the C build (on an error: stay in the virtual machine, and do not retry)."""
-        self._compiled = None
+        """Use the C build (on an error: stay in the virtual machine)."""
         try:
             self.transcription.use(dict(zip(COMPILED_PIECES, functions, strict=True)))
         except RuntimeError:
-            self._compiling = threading.Thread()  # marks "tried"
             return
         self._warm = None
         self.backend = "c"

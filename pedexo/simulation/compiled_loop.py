@@ -20,8 +20,8 @@ the batch before the tick, and the hybrid loop's own ``on_control_tick`` handles
 
 The CasADi function first runs in CasADi's virtual machine (no compiler needed). Once a loop
 has run :data:`COMPILE_AFTER` seconds of simulated time, or at once when its library is
-already cached, it is generated as C, compiled (:func:`compiler`: ``$PEDEXO_CC``, ``$CC`` or
-``cc``; none: the virtual machine stays) and cached under :func:`cache_dir` by a hash of its
+already cached, it is generated as C, compiled and cached by :mod:`pedexo.native` (the
+compiler ``$PEDEXO_CC``, ``$CC`` or ``cc``; none: the virtual machine stays) under a hash of its
 content: the same operations in the same order, the same numbers, 4–6 times faster.
 """
 
@@ -29,10 +29,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
-import shutil
-import subprocess
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -41,6 +37,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import RK45
 
+from .. import native
 from .._version import __version__
 from . import compiled_model
 from .compiled_model import N_EVENTS, CompiledModel
@@ -50,13 +47,10 @@ __all__ = [
     "BATCH",
     "CHUNK",
     "COMPILE_AFTER",
+    "OPTIMIZATION",
     "CompiledDormandPrince",
     "CompiledLoop",
-    "cache_dir",
-    "compile_functions",
     "compiled_loop_for",
-    "compiler",
-    "library_path",
 ]
 
 BATCH = 128
@@ -68,6 +62,9 @@ CHUNK = 512
 COMPILE_AFTER = 30.0
 """Simulated time [s] a loop runs in CasADi's virtual machine before it is compiled to C (a
 C build takes about a second; the virtual machine runs 5 s of walking in about 0.1 s)."""
+
+OPTIMIZATION = "-O2"
+"""The compiler's optimization level for the loop (:mod:`pedexo.native` builds and caches it)."""
 
 # status of one attempt (the first output row)
 _SKIPPED, _ACCEPTED, _REJECTED, _FIRED, _TICK_CHECK, _NONFINITE, _UNDERFLOW = range(7)
@@ -105,18 +102,26 @@ class CompiledLoop:
         self.outputs = self._outputs(cm, discrete)
         self.backend = "casadi-vm"
         self.simulated = 0.0
-        if key and library_path(key).exists():
-            self.compile()
+        if key:
+            self._use(native.load_cached(self._functions(), "loop", key, OPTIMIZATION))
 
     def compile(self) -> bool:
         """Switch to the C build of the functions (compiled now unless cached); False when
         there is no working C compiler (the virtual machine stays)."""
         if self.backend == "c":
             return True
-        native = compile_functions([self.machine, self.outputs], self.key)
-        if native is None:
+        return self._use(
+            native.compile_functions(self._functions(), "loop", self.key, OPTIMIZATION)
+        )
+
+    def _functions(self) -> list[ca.Function]:
+        return [self.machine, self.outputs]
+
+    def _use(self, built: list[ca.Function] | None) -> bool:
+        """Switch to C builds of :meth:`_functions` (``None``: stay, return False)."""
+        if built is None:
             return False
-        self.machine, self.outputs = native
+        self.machine, self.outputs = built
         self.backend = "c"
         return True
 
@@ -125,7 +130,11 @@ class CompiledLoop:
         loop is compiled (when a compiler is found): a first short simulation does not wait
         for the compiler, a long or repeated one gets the C speed."""
         self.simulated += seconds
-        if self.backend != "c" and self.simulated >= COMPILE_AFTER and compiler() is not None:
+        if (
+            self.backend != "c"
+            and self.simulated >= COMPILE_AFTER
+            and native.compiler() is not None
+        ):
             self.compile()
 
     # -- the graphs --------------------------------------------------------------------------
@@ -302,63 +311,6 @@ def compiled_loop_for(model: Any, controller: Any, options: Any, h_min: float) -
     return hit
 
 
-def compiler() -> str | None:
-    """The C compiler of the compiled loop: ``$PEDEXO_CC`` (empty: none, the CasADi virtual
-    machine), else ``$CC``, else ``cc`` on the path; ``None`` when there is none."""
-    name = os.environ.get("PEDEXO_CC")
-    if name is None:
-        name = os.environ.get("CC") or "cc"
-    if not name:
-        return None
-    return shutil.which(name)
-
-
-def cache_dir() -> Path:
-    """Where compiled loops are kept: ``$PEDEXO_CACHE``, else ``$XDG_CACHE_HOME/pedexo``,
-    else ``~/.cache/pedexo``."""
-    root = os.environ.get("PEDEXO_CACHE")
-    if root:
-        return Path(root)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "pedexo"
-
-
-def library_path(key: str) -> Path:
-    """The cached shared library of the compiled loop with this key."""
-    return cache_dir() / f"loop-{key[:32]}.so"
-
-
-def compile_functions(functions: list[ca.Function], key: str) -> list[ca.Function] | None:
-    """The functions generated as C, compiled into one shared library (cached by ``key``)
-    and loaded back (``casadi.external``); ``None`` when no compiler works (the caller keeps
-    the CasADi virtual machine, which evaluates the same operations in the same order)."""
-    cc = compiler()
-    if cc is None:
-        return None
-    target = library_path(key)
-    try:
-        if not target.exists():
-            target.parent.mkdir(mode=0o700, parents=True, exist_ok=True)  # our code only
-            with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-                gen = ca.CodeGenerator("loop.c", {"with_header": False})
-                for fn in functions:
-                    gen.add(fn)
-                gen.generate(tmp + os.sep)
-                built = Path(tmp) / "loop.so"
-                # no FMA contraction, no fast math: the virtual machine's arithmetic exactly
-                command = [cc, "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math"]
-                subprocess.run(
-                    [*command, str(Path(tmp) / "loop.c"), "-o", str(built), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=300,
-                )
-                os.replace(built, target)  # atomic: parallel runs see all or nothing
-        return [ca.external(fn.name(), str(target)) for fn in functions]
-    except (OSError, subprocess.SubprocessError, RuntimeError):
-        return None
-
-
 _SOURCE = hashlib.sha256(
     Path(__file__).read_bytes() + Path(compiled_model.__file__).read_bytes()
 ).hexdigest()
@@ -393,7 +345,7 @@ def _key(model: Any, controller: Any, options: Any, h_min: float) -> str:
     o = options
     add(o.discrete, o.friction, o.saturate, o.check_stance_force, o.ground_friction)
     add(o.fall_pitch, o.scuff_tolerance, o.min_phase_rate, o.rtol, o.atol, o.max_step, h_min)
-    digest.update(f"{__version__}|{ca.CasadiMeta.version()}|{compiler()}|{_SOURCE}".encode())
+    digest.update(f"{__version__}|{_SOURCE}".encode())  # (native adds CasADi and the compiler)
     return digest.hexdigest()
 
 

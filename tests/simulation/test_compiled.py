@@ -11,9 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pedexo.native import compiler
 from pedexo.simulation import simulate
 from pedexo.simulation.closed_loop import ClosedLoop
-from pedexo.simulation.compiled_loop import compiled_loop_for, compiler
+from pedexo.simulation.compiled_loop import compiled_loop_for
 from pedexo.simulation.compiled_model import CompiledModel
 from pedexo.simulation.controllers import IOFL, FeedforwardPD, PhasePD
 from pedexo.simulation.options import SimOptions
