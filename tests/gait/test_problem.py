@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 import pedexo
+from pedexo import native
 from pedexo.dynamics.biped import BipedModel
 from pedexo.gait import GaitOptions, GaitProblem
 from pedexo.gait.optimization import direct_solution
-from pedexo.gait.problem import built_problem, clear_problem_cache
+from pedexo.gait.problem import COMPILE_AFTER, built_problem, clear_problem_cache
 
 from ..conftest import default_gait
 
@@ -144,3 +145,46 @@ def test_a_failed_warm_start_is_solved_cold():
     np.testing.assert_array_equal(gait.q, cold.q)
     np.testing.assert_array_equal(gait.u, cold.u)
     assert gait.stats["iterations"] >= cold.stats["iterations"]
+
+
+@pytest.mark.skipif(native.compiler() is None, reason="no C compiler")
+def test_the_c_build_of_the_pieces_gives_the_virtual_machines_numbers(tmp_path, monkeypatch):
+    """After COMPILE_AFTER solves the per-point pieces are compiled in the background (into
+    an empty cache here) and used from the next solve: the C build runs the virtual machine's
+    operations in the same order, so the pieces agree bit for bit at random points and the
+    gait is the virtual machine's, bit for bit, in as many iterations."""
+    monkeypatch.setenv("PEDEXO_CACHE", str(tmp_path / "cache"))
+    clear_problem_cache()
+    problem = GaitProblem(ONE_PASS)
+    child, model = setup(7)
+    built, _ = built_problem(ONE_PASS, model)
+    vm = [problem.solve(setup(a)[1], setup(a)[0]) for a in (7, 8, 9, 10)[:COMPILE_AFTER]]
+    assert {g.stats["nlp_backend"] for g in vm} == {"vm"}
+    assert built._compiling is not None  # the compiler runs in the background
+    built._compiling.join()
+    assert len(list((tmp_path / "cache").glob("gait-*.so"))) == 1
+    assert (tmp_path / "cache").stat().st_mode & 0o777 == 0o700
+    c = problem.solve(model, child)
+    assert c.stats["nlp_backend"] == "c" == built.backend
+    for name in ("t", "q", "dq", "ddq", "u", "stance_force"):
+        np.testing.assert_array_equal(getattr(c, name), getattr(vm[0], name), name)
+    assert c.stats["iterations"] == vm[0].stats["iterations"]
+    assert c.stats["objective"] == vm[0].stats["objective"]
+
+    compiled = native.load_cached(built.pieces(), "gait", built.key)
+    assert compiled is not None
+    rng = np.random.default_rng(0)
+    for f_vm, f_c in zip(built.pieces(), compiled, strict=True):
+        for _ in range(3):
+            args = [rng.uniform(0.2, 1.5, f_vm.size_in(i)) for i in range(f_vm.n_in())]
+            for a, b in zip(f_vm.call(args), f_c.call(args), strict=True):
+                assert a.sparsity() == b.sparsity()
+                np.testing.assert_array_equal(a.nonzeros(), b.nonzeros())
+    # a new process (an emptied problem cache) takes the cached build at once; without a
+    # compiler (PEDEXO_CC empty) it stays in the virtual machine, cached build or not
+    clear_problem_cache()
+    assert built_problem(ONE_PASS, model)[0].backend == "c"
+    monkeypatch.setenv("PEDEXO_CC", "")
+    clear_problem_cache()
+    assert built_problem(ONE_PASS, model)[0].backend == "vm"
+    clear_problem_cache()
