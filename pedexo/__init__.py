@@ -49,11 +49,10 @@ if TYPE_CHECKING:  # the names below load on first use (see __getattr__)
         GaitOptions,
         GaitProblem,
         ReferenceGait,
-        Spatiotemporal,
         optimize_gait,
         reference_gait,
-        spatiotemporal,
     )
+    from .gait.spatiotemporal import Spatiotemporal, spatiotemporal
     from .library import Library, LibraryOptions, library
     from .simulation import (
         IOFL,

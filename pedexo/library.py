@@ -26,8 +26,9 @@ exception, a worker that died) is not. Every file is written through a temporary
 rename (:mod:`pedexo._files`). A folder that holds other files is refused, and so is a second
 run on a folder in use (a lock).
 
-**Engines.** ``workers=1``: serial, in this process. By default a local process pool
-(joblib's loky) of ``workers`` processes (default: every CPU of this process). With
+**Engines** (:mod:`pedexo.library_engines`). ``workers=1``: serial, in this process. By
+default a local process pool (joblib's loky) of ``workers`` processes (default: every CPU of
+this process). With
 ``scheduler="tcp://host:8786"`` or ``client=`` a :class:`dask.distributed.Client`: the cases run
 on Dask's workers, e.g. on SLURM or PBS through dask-jobqueue (the workers need the same pedexo;
 a row made by another version is an error)::
@@ -40,14 +41,23 @@ a row made by another version is an error)::
     with Client(cluster) as client:
         lib = pedexo.library("population", children="children.csv", client=client)
 
-Only a case's small dict travels to a worker, and only its row and its gait file's text come
-back: every file is written by this process, so the workers need not share its file system.
-The results do not depend on the engine.
+**Warm starts.** The cases run in chunks (:mod:`pedexo.library_chunks`): up to three cases of
+one option set and speed group, children next in size. A chunk runs in one process, which
+builds the NLP once per problem structure (:class:`~pedexo.gait.GaitProblem`); its first case
+is solved cold and every next one from the nearest case solved before it (age, height, mass):
+the same gait as a cold start, to the solver's tolerance, in about half the iterations (the
+``warm_start_from`` column names the neighbour). The chunks follow from the cases alone, so
+the results do not depend on the engine, the number of workers or the order in which chunks
+finish; a resumed chunk starts its cases from the cached neighbours' gait files.
+
+Only a chunk's small dicts (and, on resume, its cached neighbours' gait files) travel to a
+worker, and only its rows and its gait files' text come back: every file is written by this
+process, so the workers need not share its file system. The results do not depend on the
+engine (:mod:`pedexo.library_engines`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
 import hashlib
@@ -59,7 +69,7 @@ import os
 import sys
 import time
 import types
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -71,7 +81,9 @@ from .errors import InvalidInputError, OutOfRangeError, PedexoError
 from .fitting.config import child_config
 from .gait import SPEEDS, Gait, GaitOptions
 from .gait.schwartz import check_speed
-from .library_index import COLUMNS, NAME, blank_row, plan_cases, plot_library, run_case
+from .library_chunks import run_chunk, work
+from .library_engines import Engine, engine, optional_module
+from .library_index import COLUMNS, NAME, blank_row, plan_cases, plot_library
 
 try:
     import fcntl
@@ -89,6 +101,7 @@ STATUSES = ("ok", "failed", "invalid", "error", "pending")
 error or a lost worker (run again on resume); not run yet (an interrupted library)."""
 _CACHED = ("ok", "failed", "invalid")
 _KINDS = {name: kind for name, kind, _ in COLUMNS}
+Result = dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -182,82 +195,13 @@ def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
 
 
-# -- the engines ---------------------------------------------------------------------------------
-Result = dict[str, Any]
-Engine = Callable[[list[dict[str, Any]]], Iterator[Result]]
-
-
-def _optional(module: str) -> types.ModuleType:
-    try:
-        return importlib.import_module(module)
-    except ImportError as error:
-        raise ImportError(
-            f"{error}; the gait library needs the 'library' extra: pip install 'pedexo[library]'"
-        ) from error
-
-
-def _serial(cases: list[dict[str, Any]]) -> Iterator[Result]:
-    for case in cases:
-        yield run_case(case)
-
-
-def _pool(cases: list[dict[str, Any]], workers: int) -> Iterator[Result]:
-    joblib = _optional("joblib")
-    run = joblib.delayed(run_case)
-    parallel = joblib.Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")
-    yield from parallel(run(case) for case in cases)
-
-
-def _dask(cases: list[dict[str, Any]], client: Any) -> Iterator[Result]:
-    distributed = _optional("dask.distributed")
-    futures = client.map(run_case, cases, pure=False)
-    by_key = {future.key: case for future, case in zip(futures, cases)}
-    try:
-        for future in distributed.as_completed(futures, loop=client.loop):
-            if future.status == "finished":
-                yield future.result()
-            else:  # a worker died (KilledWorker), the task was cancelled, ...
-                error = future.exception() if future.status == "error" else future.status
-                yield _error(by_key[future.key], f"Dask: {error!r}")
-            future.release()
-    finally:
-        client.cancel([f for f in futures if not f.done()])
-
-
 def _error(case: Mapping[str, Any], reason: str) -> Result:
     return {"row": blank_row(case, "error", reason), "gait": None}
 
 
-def _cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
-@contextlib.contextmanager
-def _engine(options: LibraryOptions, client: Any, count: int) -> Iterator[tuple[str, Engine]]:
-    """(description, engine) for ``count`` cases: ``engine(cases)`` yields results as they
-    finish. A Dask client made here from ``scheduler`` is closed afterwards; one given is not."""
-    if client is None and options.scheduler is None:
-        workers = min(options.workers or _cpus(), max(count, 1))
-        if workers == 1:
-            yield "serial", _serial
-        else:
-            yield f"{workers} local processes", lambda cases: _pool(cases, workers)
-        return
-    if client is not None and options.scheduler is not None:
-        raise InvalidInputError("scheduler", options.scheduler, "not set when client= is given")
-    owned = None
-    if client is None:
-        distributed = _optional("dask.distributed")
-        client = owned = distributed.Client(options.scheduler, set_as_default=False)
-    try:
-        address = getattr(client.scheduler, "address", "")
-        yield f"Dask {address}".strip(), lambda cases: _dask(cases, client)
-    finally:
-        if owned is not None:
-            owned.close()
+def _lost(item: Mapping[str, Any], reason: str) -> list[Result]:
+    """The results of a work item that the engine lost: an error row per case to run."""
+    return [_error(c, reason) for c, run in zip(item["cases"], item["run"]) if run]
 
 
 # -- the folder ----------------------------------------------------------------------------------
@@ -308,6 +252,13 @@ class _Folder:
                     return None
             return {name: _typed(name, row.get(name)) for name in _KINDS}
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return None
+
+    def gait_text(self, name: str) -> str | None:
+        """The text of a case's gait file (``None``: none, or unreadable)."""
+        try:
+            return (self.path / "gaits" / f"{name}.json").read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
             return None
 
     def store(self, case: Mapping[str, Any], result: Result) -> dict[str, Any]:
@@ -545,12 +496,13 @@ def library(
         todo = [c for c in cases if c["name"] not in rows]
         result.reused = len(rows)
         snapshot()  # the marker first: an interrupted library is still a library
-        tqdm = _optional("tqdm").tqdm
-        with _engine(opts, client, len(todo)) as (engine, run):
-            result.engine = engine if todo else ""
+        tqdm = optional_module("tqdm").tqdm
+        items = work(cases, {c["name"] for c in todo}, folder.gait_text)
+        with engine(opts.workers, opts.scheduler, client, len(items)) as (where, run):
+            result.engine = where if todo else ""
             if todo and not opts.quiet:
                 print(
-                    f"gait library {folder.path}: {len(todo)} cases to run on {engine}, "
+                    f"gait library {folder.path}: {len(todo)} cases to run on {where}, "
                     f"{len(rows)} reused",
                     file=sys.stderr,
                     flush=True,
@@ -565,7 +517,7 @@ def library(
                 dynamic_ncols=True,
             )
             try:
-                _run(todo, run, folder, rows, bar, snapshot)
+                _run(todo, items, run, folder, rows, bar, snapshot)
             finally:
                 bar.close()
                 result.computed = sum(c["name"] in rows for c in todo)
@@ -577,22 +529,23 @@ def library(
 
 def _run(
     todo: list[dict[str, Any]],
+    items: list[dict[str, Any]],
     run: Engine,
     folder: _Folder,
     rows: dict[str, dict[str, Any]],
     bar: Any,
     snapshot: Callable[[], None],
 ) -> None:
-    """Run ``todo`` on the engine and store each result as it comes (and the index, for its
-    readers, every minute). A failing engine (a lost pool or cluster) makes the cases it did
-    not finish ``error`` rows."""
+    """Run the work items (chunks of ``todo``, :mod:`pedexo.library_chunks`) on the engine and
+    store each result as it comes (and the index, for its readers, every minute). A failing
+    engine (a lost pool or cluster) makes the cases it did not finish ``error`` rows."""
     by_name = {c["name"]: c for c in todo}
     written = time.monotonic()
-    results = run(todo)
+    results = run(run_chunk, items, _lost)
     try:
         while True:
             try:
-                result = next(results)
+                chunk = next(results)
             except StopIteration:
                 break
             except Exception as error:
@@ -602,11 +555,14 @@ def _run(
                         rows[case["name"]] = folder.store(case, _error(case, reason))
                         bar.update()
                 break
-            row = folder.store(by_name[result["row"]["case"]], result)
-            rows[row["case"]] = row
-            others = sum(r["status"] != "ok" for r in rows.values())
-            bar.set_postfix_str(f"{row['case']} {row['status']}; {others} not ok", refresh=False)
-            bar.update()
+            for result in chunk:
+                row = folder.store(by_name[result["row"]["case"]], result)
+                rows[row["case"]] = row
+                others = sum(r["status"] != "ok" for r in rows.values())
+                bar.set_postfix_str(
+                    f"{row['case']} {row['status']}; {others} not ok", refresh=False
+                )
+                bar.update()
             if time.monotonic() - written > 60.0:
                 written = time.monotonic()
                 snapshot()

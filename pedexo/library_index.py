@@ -31,7 +31,7 @@ from .conventions import ACTUATED
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError
 from .fitting import Child, actuator, fit_exoskeleton
-from .gait import SPEEDS, Gait, GaitOptions, optimize_gait, spatiotemporal
+from .gait import SPEEDS, Gait, GaitOptions, GaitProblem, spatiotemporal
 from .gait.schwartz import check_speed
 from .simulation import default_controller, poincare_analysis
 
@@ -110,6 +110,7 @@ def _columns() -> tuple[tuple[str, str, str], ...]:
         ("knee_misalignment", "float", "frame's knee axis minus the child's knee [m]"),
         ("solver_status", "str", "IPOPT's return status"),
         ("iterations", "int", "IPOPT iterations (both solves when no-lift-off rows were added)"),
+        ("warm_start_from", "str", "the solved case the solve started from (empty: cold)"),
         ("liftoff_resolves", "int", "1 when the no-lift-off rows were added and solved again"),
         ("objective", "float", "objective (17) + torque penalty"),
         ("max_constraint_violation", "float", "largest constraint violation"),
@@ -361,11 +362,15 @@ def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
 
 
-def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
+def run_case(case: Mapping[str, Any], start: tuple[str, Gait] | None = None) -> dict[str, Any]:
     """Run one case of :func:`plan_cases` wherever it is sent: ``{"row": its index row,
     "gait": the text of its gait file (:meth:`Gait.save`'s bytes) or None}``. A solver failure
     (``failed``), a bad child or frame setting (``invalid``) or an unexpected exception
-    (``error``) is a row with its reason; it is never raised."""
+    (``error``) is a row with its reason; it is never raised.
+
+    ``start``: (name, gait) of a solved neighbour to warm-start from
+    (:meth:`~pedexo.gait.GaitProblem.solve`'s ``initial``; the same gait as a cold start, to
+    the solver's tolerance); ``None``: cold, from the reference gait."""
     started = time.perf_counter()
     row = blank_row(case)
     text = None
@@ -384,8 +389,11 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
         for q, (low, high) in targets.bounds(options.n_sd).items():
             row.update({f"{q}_low": low, f"{q}_high": high})
         model = BipedModel.from_child(child, fit)
-        gait = optimize_gait(model, child, case["speed"], fit=fit, options=options)
+        initial = start[1] if start is not None else None
+        gait = GaitProblem(options).solve(model, child, case["speed"], initial, fit=fit)
         row["optimize_time"] = time.perf_counter() - started
+        if start is not None and gait.stats["warm_start"]:
+            row["warm_start_from"] = start[0]
         _gait_columns(row, gait)
         if case["stability"] is not None:
             clock = time.perf_counter()

@@ -1,8 +1,10 @@
 """The gait library: the same results on every engine (serial, local processes, Dask), the
 index read by pandas, failed cases as rows, the cache and resuming, the folder's rules.
 
-One small library (ages 6 and 8 × "Free", ≈ 2 s per case) runs once per engine (module
-fixtures); the failure cases solve at most one short problem each.
+One small library (ages 6-9 × "Free": two chunks of two cases, each a cold and a warm solve;
+≈ 0.5 s per case) runs once per engine (module fixtures); the failure cases solve at most one
+short problem each. The warm starts give the cold starts' gaits (to the solver's tolerance), and
+a resumed chunk starts its cases from the same neighbours (the same gaits, bit for bit).
 """
 
 from __future__ import annotations
@@ -24,9 +26,11 @@ import pedexo.library as library_module
 from pedexo.errors import InvalidInputError, OutOfRangeError, PedexoError
 from pedexo.gait import Gait
 from pedexo.library import Library, LibraryOptions, library
+from pedexo.library_chunks import CHUNK_SIZE, features, plan_chunks, run_chunk, work
 from pedexo.library_index import CHILD_COLUMNS, COLUMNS, plan_cases, run_case
 
-SMALL = {"ages": (6, 8), "speeds": ("Free",), "quiet": True}
+SMALL = {"ages": (6, 7, 8, 9), "speeds": ("Free",), "quiet": True}
+NAMES = [f"age{a}_free_default" for a in (6, 7, 8, 9)]
 TIMES = {"wall_time", "optimize_time", "stability_time"}
 ARRAYS = ("t", "q", "dq", "ddq", "u", "stance_force", "reference", "impulse")
 
@@ -98,8 +102,8 @@ def test_every_engine_gives_the_serial_results(serial, engine, request):
     other = request.getfixturevalue(engine)
     assert serial.engine == "serial"
     assert other.engine.startswith("2 local processes" if engine == "pool" else "Dask tcp://")
-    assert [r["case"] for r in other.rows] == ["age6_free_default", "age8_free_default"]
-    assert other.counts == serial.counts == {"ok": 2}
+    assert [r["case"] for r in other.rows] == NAMES
+    assert other.counts == serial.counts == {"ok": 4}
     for mine, theirs in zip(serial.rows, other.rows):
         a, b = _comparable(mine), _comparable(theirs)
         assert a.keys() == b.keys()
@@ -116,12 +120,12 @@ def test_every_engine_gives_the_serial_results(serial, engine, request):
 def test_the_index_is_read_by_pandas(serial):
     frame = pd.read_csv(serial.folder / "index.csv")
     assert list(frame.columns) == [name for name, _, _ in COLUMNS]
-    assert len(frame) == 2 and set(frame["status"]) == {"ok"}
+    assert len(frame) == 4 and set(frame["status"]) == {"ok"}
     for name, kind, _ in COLUMNS:
         if kind == "float" and frame[name].notna().all():
             assert frame[name].dtype == np.float64, name
     assert frame["within_peak_rating"].dtype == bool
-    row = frame.iloc[1]
+    row = frame.iloc[2]
     assert row["age"] == 8 and row["speed_group"] == "Free" and row["iterations"] > 0
     assert row["step_period_low"] < row["step_period"] < row["step_period_high"]
     assert row["step_length_on_bound"] == "lower"  # the default gait sits on -2 SD
@@ -149,12 +153,11 @@ def test_the_library_loads_and_draws_its_figure(serial):
     loaded = Library.load(serial.folder)
     assert loaded.rows == serial.rows and loaded.complete
     meta = json.loads((serial.folder / "library.json").read_text())
-    assert meta["format"] == "pedexo-library" and meta["counts"] == {"ok": 2}
-    assert meta["options"]["ages"] == [6.0, 8.0]
+    assert meta["format"] == "pedexo-library" and meta["counts"] == {"ok": 4}
+    assert meta["options"]["ages"] == [6.0, 7.0, 8.0, 9.0]
     assert (serial.folder / "library.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sorted(p.name for p in (serial.folder / "gaits").iterdir()) == [
-        "age6_free_default.json",
-        "age8_free_default.json",
+        f"{name}.json" for name in NAMES
     ]
 
 
@@ -177,6 +180,90 @@ def test_a_case_with_stability_has_its_spectral_radius(serial):
     assert row["stability_step_period"] == pytest.approx(row["step_period"], abs=2e-3)
     assert 0 < row["stability_time"] < row["wall_time"]
     assert row["step_period"] == pytest.approx(serial.row("age8_free_default")["step_period"])
+
+
+# -- warm starts ---------------------------------------------------------------------------------
+def test_a_warm_started_case_gives_its_cold_gait(serial):
+    """Each chunk's first case is solved cold, the next from it; the warm start converges to
+    the cold start's gait (IPOPT's tol 1e-8 on the scaled KKT error: angles to ~1e-7 rad,
+    torques to ~1e-5 N m) in fewer iterations."""
+    starts = {r["case"]: r["warm_start_from"] for r in serial.rows}
+    assert starts == {
+        "age6_free_default": None,
+        "age7_free_default": "age6_free_default",
+        "age8_free_default": None,
+        "age9_free_default": "age8_free_default",
+    }
+    case = plan_cases(ages=(9,), speeds=("Free",))[0]
+    cold = run_case(case)
+    assert cold["row"]["warm_start_from"] is None
+    warm = serial.row("age9_free_default")
+    assert warm["iterations"] < cold["row"]["iterations"]
+    assert warm["objective"] == pytest.approx(cold["row"]["objective"], rel=1e-8)
+    assert warm["step_period"] == pytest.approx(cold["row"]["step_period"], abs=1e-8)
+    ours = _arrays(serial, "age9_free_default")
+    theirs = {k: np.asarray(v) for k, v in json.loads(cold["gait"]).items() if k in ARRAYS}
+    for name, atol in (("t", 1e-8), ("q", 1e-6), ("dq", 1e-4), ("u", 1e-3)):
+        np.testing.assert_allclose(ours[name], theirs[name], atol=atol, rtol=1e-5, err_msg=name)
+
+
+def test_a_resumed_chunk_starts_from_the_same_neighbour(serial, tmp_path):
+    """A warm-started case computed again (its gait file changed) starts from its cached
+    neighbour's gait file: the gait of the uninterrupted run, bit for bit."""
+    out = shutil.copytree(serial.folder, tmp_path / "copy")
+    (out / "gaits" / "age9_free_default.json").write_text("{}")
+    again = library(out, workers=1, figure=False, **SMALL)
+    assert again.computed == 1 and again.reused == 3
+    assert _comparable(again.row("age9_free_default")) == _comparable(serial.rows[3])
+    ours, theirs = _arrays(serial, "age9_free_default"), _arrays(again, "age9_free_default")
+    for name in ARRAYS:
+        np.testing.assert_array_equal(theirs[name], ours[name], name)
+
+
+def test_the_chunks_follow_the_cases_alone(children):
+    """The 30 census cases: 10 chunks of 3, each of one speed group and of children next in
+    size; the same chunks whatever order the cases come in. A measured child without a height
+    comes last in its group."""
+    cases = plan_cases()
+    chunks = plan_chunks(cases)
+    assert len(chunks) == 10 and {len(c) for c in chunks} == {CHUNK_SIZE}
+    for chunk in chunks:
+        assert len({cases[i]["speed"] for i in chunk}) == 1
+        heights = [features(cases[i])["height"] for i in chunk]
+        assert heights == sorted(heights)
+        ages = [cases[i]["child"]["age"] for i in chunk]
+        assert ages in ([6, 7, 8], [9, 10, 11])
+    names = sorted(tuple(cases[i]["name"] for i in c) for c in chunks)
+    shuffled = [cases[i] for i in np.random.default_rng(0).permutation(len(cases))]
+    assert sorted(tuple(shuffled[i]["name"] for i in c) for c in plan_chunks(shuffled)) == names
+    mixed = plan_cases(ages=(6, 11), children=children, speeds=("Free",))
+    (chunk_a, chunk_b) = plan_chunks(mixed)  # 6 cases: two chunks of three
+    order = [mixed[i]["child_id"] for i in chunk_a + chunk_b]
+    # by height (1.18, 1.30 m ..., 1.45 m), then mass (29.5, 200 kg), then age (7.5, none)
+    assert order == ["age6", "solvable", "wide", "heavy", "age11", "word"]
+
+
+def test_work_items_hold_the_cached_neighbours(serial):
+    cases = plan_cases(ages=(6, 7, 8, 9), speeds=("Free",))
+    texts = {n: serial.folder.joinpath("gaits", f"{n}.json").read_text() for n in NAMES}
+    items = work(cases, {"age7_free_default"}, texts.get)
+    assert len(items) == 1 and items[0]["run"] == [False, True]
+    assert [c["name"] for c in items[0]["cases"]] == NAMES[:2]
+    assert items[0]["gaits"] == {"age6_free_default": texts["age6_free_default"]}
+    assert work(cases, set(), texts.get) == []
+    items = work(cases, {"age6_free_default", "age9_free_default"}, texts.get)
+    assert [i["run"] for i in items] == [[True, False], [False, True]]
+    assert items[0]["gaits"] == {} and list(items[1]["gaits"]) == ["age8_free_default"]
+
+
+def test_a_case_after_an_unsolved_one_starts_cold(children):
+    """No solved neighbour (the chunk's first case is invalid): the next case starts cold."""
+    bad, good = plan_cases(children=children, speeds=("Free",))[1:2] + plan_cases(
+        ages=(6,), speeds=("Free",)
+    )
+    results = run_chunk({"cases": [bad, good], "run": [True, True], "gaits": {}})
+    assert [r["row"]["status"] for r in results] == ["invalid", "ok"]
+    assert results[1]["row"]["warm_start_from"] is None
 
 
 # -- failures are rows ---------------------------------------------------------------------------
@@ -239,7 +326,7 @@ def test_an_interrupted_library_is_resumable(tmp_path, children):
 def test_a_second_run_reuses_every_case(serial):
     gaits = {p: p.stat().st_mtime_ns for p in (serial.folder / "gaits").iterdir()}
     again = library(serial.folder, workers=1, **SMALL)
-    assert again.computed == 0 and again.reused == 2 and again.engine == ""
+    assert again.computed == 0 and again.reused == 4 and again.engine == ""
     assert again.rows == serial.rows
     assert {p: p.stat().st_mtime_ns for p in gaits} == gaits
     assert again.wall_time < 10.0  # no optimization: the hashes, the index and the figure
@@ -249,7 +336,7 @@ def test_a_changed_gait_file_is_computed_again(serial, tmp_path):
     out = shutil.copytree(serial.folder, tmp_path / "copy")
     (out / "gaits" / "age6_free_default.json").write_text("{}")
     again = library(out, workers=1, figure=False, **SMALL)
-    assert again.computed == 1 and again.reused == 1
+    assert again.computed == 1 and again.reused == 3
     assert _comparable(again.row("age6_free_default")) == _comparable(serial.rows[0])
 
 
