@@ -18,7 +18,9 @@ changes a result. Both users go through this module: the gait NLP's per-point pi
 * **Files**: one shared library per build, ``<prefix>-<hash>.so``; the hash covers the
   caller's key (the graphs' content and source), CasADi's version, the compiler and the flags.
   A library is compiled in a temporary folder beside it and renamed into place, so parallel
-  processes see all or nothing; a file that does not load is rebuilt once.
+  processes see all or nothing; a file that does not load is rebuilt once. A background build
+  (:func:`generate_source` with ``exclusive=True``) claims its library with a lock file, so
+  that parallel workers compile it once.
 
 Every failure (no compiler, a compiler error, an unreadable file) returns ``None``: the caller
 keeps the virtual machine, which computes the same numbers.
@@ -32,6 +34,7 @@ import shutil
 import stat
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import casadi as ca
@@ -123,9 +126,15 @@ class PendingBuild:
     another (load the result afterwards with :func:`load_cached`)."""
 
     def __init__(
-        self, functions: list[ca.Function], prefix: str, target: Path, compiler: list[str]
+        self,
+        functions: list[ca.Function],
+        prefix: str,
+        target: Path,
+        compiler: list[str],
+        claim: Path | None = None,
     ):
         self.target = target
+        self._claim = claim
         self._folder = tempfile.TemporaryDirectory(dir=target.parent)
         tmp = Path(self._folder.name)
         gen = ca.CodeGenerator(f"{prefix}.c", {"with_header": False})
@@ -147,21 +156,52 @@ class PendingBuild:
             return False
         finally:
             self._folder.cleanup()
+            if self._claim is not None:
+                self._claim.unlink(missing_ok=True)
+
+
+def _claim(target: Path) -> Path | None:
+    """Claim the build of ``target`` for this process (a lock file beside it); ``None`` when
+    another process holds a claim younger than :data:`TIMEOUT`."""
+    lock = target.with_name(target.name + ".lock")
+    for _ in range(2):
+        try:
+            os.close(os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+            return lock
+        except FileExistsError:
+            try:
+                if time.time() - lock.stat().st_mtime < TIMEOUT:
+                    return None
+                lock.unlink()  # a claim left by a process that died: take it over
+            except FileNotFoundError:
+                pass  # released meanwhile: try again
+    return None
 
 
 def generate_source(
-    functions: list[ca.Function], prefix: str, key: str, optimization: str = "-O1"
+    functions: list[ca.Function],
+    prefix: str,
+    key: str,
+    optimization: str = "-O1",
+    *,
+    exclusive: bool = False,
 ) -> PendingBuild | None:
     """The C source of ``functions``' library (in ms), to compile with
     :meth:`PendingBuild.run`; ``None`` when there is no compiler or no private cache, or when
-    the code generator fails."""
+    the code generator fails. ``exclusive``: also ``None`` while another process compiles the
+    same library (parallel workers compile it once; the others load it when it appears)."""
     target = library_path(prefix, key, optimization)
     cc = compiler()
     if target is None or cc is None:
         return None
+    claim = _claim(target) if exclusive else None
+    if exclusive and claim is None:
+        return None
     try:
-        return PendingBuild(functions, prefix, target, [cc, optimization])
+        return PendingBuild(functions, prefix, target, [cc, optimization], claim)
     except (OSError, RuntimeError):
+        if claim is not None:
+            claim.unlink(missing_ok=True)
         return None
 
 

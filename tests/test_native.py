@@ -102,3 +102,23 @@ def test_a_failing_compiler_leaves_the_virtual_machine(cache, tmp_path, monkeypa
     assert native.compiler() == str(broken)
     assert native.compile_functions([_function()], "f", "k") is None
     assert not list(cache.glob("*.so"))
+
+
+@pytest.mark.skipif(native.compiler() is None, reason="no C compiler")
+def test_a_background_build_is_claimed_by_one_process(cache):
+    """``exclusive``: a second claim fails while the first build runs, and succeeds after it
+    (or once the first claim is older than the timeout: its process died)."""
+    f = _function("h")
+    first = native.generate_source([f], "h", "k", exclusive=True)
+    assert first is not None
+    assert native.generate_source([f], "h", "k", exclusive=True) is None  # claimed
+    assert native.generate_source([f], "h", "k") is not None  # a synchronous build may run
+    assert first.run() and native.load_cached([f], "h", "k") is not None
+    again = native.generate_source([f], "h", "k", exclusive=True)  # released
+    assert again is not None
+    lock = first.target.with_name(first.target.name + ".lock")
+    old = lock.stat().st_mtime - native.TIMEOUT - 1
+    os.utime(lock, (old, old))  # a claim left by a process that died
+    taken = native.generate_source([f], "h", "k", exclusive=True)
+    assert taken is not None and taken.run() and again.run()
+    assert not list(cache.glob("*.lock")) and len(list(cache.glob("h-*.so"))) == 1

@@ -157,6 +157,7 @@ class BuiltProblem:
     lock: threading.RLock = dataclasses.field(default_factory=threading.RLock)
     _warm: ca.Function | None = None
     _compiling: threading.Thread | None = None
+    _waiting: bool = False
 
     def warm_solver(self) -> ca.Function:
         """The solver for warm starts: the same NLP and derivative functions, IPOPT started
@@ -180,23 +181,29 @@ class BuiltProblem:
         return self.backend == "c"
 
     def before_solve(self) -> None:
-        """Take a finished background C build into use (holding the lock)."""
+        """Take a finished C build into use (holding the lock): this process's background
+        build, or another process's that this one waits for."""
         if self._compiling is not None and not self._compiling.is_alive():
             self._compiling = None
             self.use_cached_build()  # (a failed compiler: the VM stays; not tried again)
+        elif self._waiting:
+            self._waiting = not self.use_cached_build()
 
     def after_solve(self) -> None:
         """Count the solve; after :data:`COMPILE_AFTER` generate the C source (≈ 50 ms) and
         start the compiler in a background thread (the thread runs only the compiler; the
-        library is loaded by :meth:`before_solve`, under the lock)."""
+        library is loaded by :meth:`before_solve`, under the lock). When another process
+        compiles the same library, wait for it instead (:meth:`before_solve` looks)."""
         self.solves += 1
         if self.backend == "vm" and self._compiling is None and self.solves == COMPILE_AFTER:
-            pending = native.generate_source(self.pieces(), "gait", self.key)
-            if pending is not None:
-                self._compiling = threading.Thread(
-                    target=pending.run, name=f"pedexo-cc-{self.key[:8]}"
-                )
-                self._compiling.start()
+            if native.compiler() is None:
+                return
+            pending = native.generate_source(self.pieces(), "gait", self.key, exclusive=True)
+            if pending is None:
+                self._waiting = True
+                return
+            self._compiling = threading.Thread(target=pending.run, name=f"pedexo-cc-{self.key[:8]}")
+            self._compiling.start()
 
     def _switch(self, functions: list[ca.Function]) -> None:
         """Use the C build (on an error: stay in the virtual machine)."""
