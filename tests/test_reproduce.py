@@ -9,19 +9,20 @@ import numpy as np
 import pytest
 
 import pedexo
-from pedexo.reproduce import PAPER, reproduce
+from pedexo.reproduce import PAPER, _paper_mode, reproduce
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
     lines: list[str] = []
-    return reproduce(8, out, progress=lines.append), lines
+    return reproduce(8, out, progress=lines.append, parallel=True), lines
 
 
 def test_every_result_file_is_written(run):
     result, lines = run
     keys = ("urdf", "gait", "simulation", "gait_paper", "sim_paper", "stability", "html")
+    keys += ("normative", "normative_paper")
     for key in (*keys, "mujoco", "summary"):
         assert result.files[key].is_file() and result.files[key].stat().st_size > 0, key
     assert any(line.startswith("[6/6]") for line in lines)
@@ -37,7 +38,7 @@ def test_every_result_file_is_written(run):
 def test_plots_are_real_pictures(run):
     result, _ = run
     plots = [p for k, p in result.files.items() if k.startswith("plot:")]
-    assert len(plots) == 5
+    assert len(plots) == 6
     for path in plots:
         image = matplotlib.image.imread(path)
         assert image.shape[0] > 200 and image.shape[1] > 400
@@ -58,6 +59,8 @@ def test_table_has_the_papers_numbers_beside_pedexos(run):
         "MuJoCo walk",
         "RMS error vs phase reference",
         "Poincaré spectral radius",
+        "peak moment / normative, stance knee",
+        "peak vertical ground force (child body weights)",
         "peak torque",
     ):
         assert words in table, words
@@ -86,3 +89,27 @@ def test_paper_mode_is_reported_honestly(run):
     assert default.mujoco is not None and default.mujoco.completed
     row = next(line for line in result.table.splitlines() if line.startswith("contact-valid"))
     assert row.split()[1:3] == ["NO", "yes"]
+
+
+def test_paper_mode_from_the_worker_process_is_this_process_result(run):
+    """``reproduce`` computes paper mode in a spawned process while it computes the default:
+    the worker's gait, walks, Poincaré analysis and MuJoCo walk are this process's, bit for
+    bit, and its progress lines come in order."""
+    result, lines = run
+    child = pedexo.Child.from_age(8)
+    fit = pedexo.fit_exoskeleton(child, snap_to_hole=False)
+    model = pedexo.BipedModel.from_urdf(pedexo.build_urdf(child, fit))
+    here = _paper_mode(model, child, fit, lambda line: None, True, True)
+    there = result.paper
+    for name in ("t", "q", "dq", "u", "stance_force"):
+        assert np.array_equal(getattr(here.gait, name), getattr(there.gait, name)), name
+    for walk in ("simulation", "checked", "mujoco"):
+        a, b = getattr(here, walk), getattr(there, walk)
+        assert a.outcome == b.outcome, walk
+        for name in ("t", "q", "dq", "u"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), (walk, name)
+    assert np.array_equal(here.stability.eigenvalues, there.stability.eigenvalues)
+    order = [
+        next(i for i, line in enumerate(lines) if line.startswith(f"[{k}/6]")) for k in (2, 3, 4)
+    ]
+    assert order == sorted(order)

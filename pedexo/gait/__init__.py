@@ -9,7 +9,10 @@
 * :mod:`~pedexo.gait.problem` (:class:`GaitProblem`): the same optimization built once per
   problem structure (:mod:`~pedexo.gait.parametric`, the child as CasADi parameters) and solved
   for many children, warm-started from a neighbour;
-* :mod:`~pedexo.gait.manifold`: the zero-dynamics manifold h(s) of a gait (16), fast.
+* :mod:`~pedexo.gait.manifold`: the zero-dynamics manifold h(s) of a gait (16), fast;
+* :mod:`~pedexo.gait.normative`: :class:`NormativeOptions` → :func:`compare_to_normative` →
+  :class:`NormativeComparison`, a gait's joint moments, powers and ground force against the
+  normative ones, scaled to the child's mass.
 
 Input: a :class:`~pedexo.BipedModel` and a :class:`~pedexo.Child`. Output: a :class:`Gait`.
 """
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 from .gait import Gait
 from .manifold import Manifold
+from .normative import NormativeComparison, NormativeOptions, compare_to_normative
 from .optimization import optimize_gait
 from .options import GaitOptions
 from .problem import GaitProblem
@@ -32,8 +36,11 @@ __all__ = [
     "GaitOptions",
     "GaitProblem",
     "Manifold",
+    "NormativeComparison",
+    "NormativeOptions",
     "ReferenceGait",
     "Spatiotemporal",
+    "compare_to_normative",
     "optimize_gait",
     "reference_gait",
     "spatiotemporal",
