@@ -38,7 +38,7 @@ def _cmd_library(args: argparse.Namespace) -> int:
         args.out,
         ages=tuple(args.ages or ()),
         children=args.children,
-        speeds=tuple(args.speeds or SPEEDS),
+        speeds=SPEEDS if args.speeds in (None, ["all"]) else tuple(args.speeds),
         option_sets=_option_sets(args),
         snap_to_hole=args.snap_to_hole,
         stability=args.stability,
@@ -80,7 +80,9 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
         help="measured children: columns height, mass [, id, age, thigh_length, shank_length, "
         "hip_width, hip_width_setting, thigh_length_setting] (SI units)",
     )
-    p.add_argument("--speeds", nargs="+", metavar="GROUP", help="speed groups (default all five)")
+    p.add_argument(
+        "--speeds", nargs="+", metavar="GROUP", help="speed groups, or all (the default: all five)"
+    )
     p.add_argument(
         "--option-sets",
         metavar="FILE",

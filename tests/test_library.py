@@ -487,4 +487,7 @@ def test_the_command_line(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["counts"] == {"invalid": 4} and out["options"]["speeds"] == ["Free", "Very Slow"]
     assert main(["library", str(tmp_path / "lib2"), "--speeds", "Jog", "-q"]) == 2
+    argv = ["library", str(tmp_path / "all"), "--children", str(tmp_path / "kids.csv")]
+    assert main([*argv, "--speeds", "all", "--no-figure", "-q", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["options"]["speeds"] == list(pedexo.SPEEDS)
     assert not (tmp_path / "lib2").exists()
