@@ -26,9 +26,10 @@ C build: after :data:`COMPILE_AFTER` solves of one built problem, its per-point 
 path constraints, their Jacobian and Hessian: 90 % of the function evaluations) are compiled to
 C in a background thread (:mod:`pedexo.native`; when a compiler is found) and used from the
 next solve on, and from the first solve in any later process (the build is cached on disk,
-keyed by the structure and this code's source). The C build computes the same numbers bit for
-bit; an IPOPT iteration then takes ≈ 7 instead of ≈ 15 ms. ``PEDEXO_CC=`` (empty) keeps the
-virtual machine.
+keyed by the structure and this code's source; parallel workers compile it once, the others
+load it when it appears). The C build computes the same numbers bit for bit; an IPOPT
+iteration then takes ≈ 7 instead of ≈ 15 ms (``scripts/bench.py optimize``). ``PEDEXO_CC=``
+(empty) keeps the virtual machine, cached build or not.
 
 Warm start: ``solve(..., initial=gait)`` starts IPOPT from a solved neighbour (another child or
 speed group, interpolated onto this problem's points if its mesh differs) with a small initial
@@ -204,6 +205,13 @@ class BuiltProblem:
                 return
             self._compiling = threading.Thread(target=pending.run, name=f"pedexo-cc-{self.key[:8]}")
             self._compiling.start()
+
+    def wait_for_compiler(self, timeout: float | None = None) -> None:
+        """Wait up to ``timeout`` [s] (``None``: as long as it takes) for this process's
+        background C build, if one runs (the next solve takes it into use)."""
+        thread = self._compiling
+        if thread is not None:
+            thread.join(timeout)
 
     def _switch(self, functions: list[ca.Function]) -> None:
         """Use the C build (on an error: stay in the virtual machine)."""

@@ -160,8 +160,8 @@ def test_the_c_build_of_the_pieces_gives_the_virtual_machines_numbers(tmp_path, 
     built, _ = built_problem(ONE_PASS, model)
     vm = [problem.solve(setup(a)[1], setup(a)[0]) for a in (7, 8, 9, 10)[:COMPILE_AFTER]]
     assert {g.stats["nlp_backend"] for g in vm} == {"vm"}
-    assert built._compiling is not None  # the compiler runs in the background
-    built._compiling.join()
+    assert not list((tmp_path / "cache").glob("gait-*.so"))  # the compiler runs meanwhile
+    built.wait_for_compiler()
     assert len(list((tmp_path / "cache").glob("gait-*.so"))) == 1
     assert (tmp_path / "cache").stat().st_mode & 0o777 == 0o700
     c = problem.solve(model, child)
