@@ -188,3 +188,26 @@ def test_the_c_build_of_the_pieces_gives_the_virtual_machines_numbers(tmp_path, 
     clear_problem_cache()
     assert built_problem(ONE_PASS, model)[0].backend == "vm"
     clear_problem_cache()
+
+
+@pytest.mark.skipif(native.compiler() is None, reason="no C compiler")
+def test_a_build_another_process_compiles_is_loaded_when_it_appears(tmp_path, monkeypatch):
+    """While another process holds the claim on the C build (its lock file), this one does
+    not compile: it solves in the virtual machine and takes the build into use at the first
+    solve after it appears (the same gait, bit for bit)."""
+    monkeypatch.setenv("PEDEXO_CACHE", str(tmp_path / "cache"))
+    clear_problem_cache()
+    problem = GaitProblem(ONE_PASS)
+    child, model = setup(8)
+    built, _ = built_problem(ONE_PASS, model)
+    target = native.library_path("gait", built.key)
+    assert target is not None
+    target.with_name(target.name + ".lock").touch()  # another process compiles
+    vm = [problem.solve(model, child) for _ in range(COMPILE_AFTER + 1)]
+    assert {g.stats["nlp_backend"] for g in vm} == {"vm"} and not target.exists()
+    assert native.compile_functions(built.pieces(), "gait", built.key) is not None  # it ends
+    c = problem.solve(model, child)
+    assert c.stats["nlp_backend"] == "c"
+    np.testing.assert_array_equal(c.q, vm[0].q)
+    np.testing.assert_array_equal(c.u, vm[0].u)
+    clear_problem_cache()
