@@ -26,7 +26,7 @@ C build: after :data:`COMPILE_AFTER` solves of one built problem, its per-point 
 path constraints, their Jacobian and Hessian: 90 % of the function evaluations) are compiled to
 C in a background thread (:mod:`pedexo.native`; when a compiler is found) and used from the
 next solve on, and from the first solve in any later process (the build is cached on disk,
-keyed by the structure and this code's source; parallel workers compile it once, the others
+keyed by the pieces' serialized graphs; parallel workers compile it once, the others
 load it when it appears). The C build computes the same numbers bit for bit; an IPOPT
 iteration then takes ≈ 7 instead of ≈ 15 ms (``scripts/bench.py optimize``). ``PEDEXO_CC=``
 (empty) keeps the virtual machine, cached build or not.
@@ -44,7 +44,6 @@ import hashlib
 import threading
 import time
 from collections import OrderedDict
-from pathlib import Path
 from typing import Any, cast
 
 import casadi as ca
@@ -66,10 +65,14 @@ from .verification import verify_open_loop
 
 __all__ = [
     "CACHE_SIZE",
+    "COMPILED_PIECES",
+    "COMPILE_AFTER",
+    "WARM_MU_INIT",
     "BuiltProblem",
     "GaitProblem",
     "built_problem",
     "clear_problem_cache",
+    "content_key",
     "structural_options",
 ]
 
@@ -86,21 +89,6 @@ to C in the background (a build already cached on disk is used from the first so
 COMPILED_PIECES = ("path", "path_jac", "path_hess")
 """The pieces of :class:`ParametricTranscription` that the C build replaces."""
 
-_SOURCE = hashlib.sha256(
-    b"".join(
-        (Path(__file__).resolve().parents[1] / name).read_bytes()
-        for name in (
-            "native.py",
-            "gait/parametric.py",
-            "gait/collocation.py",
-            "dynamics/casadi_twin.py",
-            "dynamics/casadi_rbd.py",
-            "dynamics/rbd_tree.py",
-        )
-    )
-    + str(getattr(ca, "__version__", "")).encode()
-).hexdigest()
-"""This code's source and CasADi's version: a C build of other graphs is never reused."""
 
 # Options that only set bounds: their values do not change the NLP's expressions.
 _BOUND_ONLY: dict[str, Any] = {
@@ -142,7 +130,7 @@ class BuiltProblem:
         sym: the parametric CasADi twin it was built on.
         transcription: the NLP and its cold-start solver.
         build_time: seconds it took to build [s].
-        key: hash of its structure and this code (the name of its C build).
+        key: :func:`content_key` of its pieces (the name of its C build).
         backend: ``"vm"`` (CasADi's virtual machine) or ``"c"`` (the C build).
         solves: solves so far in this process (the C build is started at the
             :data:`COMPILE_AFTER`-th).
@@ -240,13 +228,24 @@ def built_problem(options: GaitOptions, model: BipedModel) -> tuple[BuiltProblem
         started = time.perf_counter()
         sym = BipedCasadi(model, parametric=True)
         transcription = ParametricTranscription(sym, structural)
-        digest = hashlib.sha256((_SOURCE + repr(key)).encode()).hexdigest()
-        built = BuiltProblem(sym, transcription, time.perf_counter() - started, digest)
+        built = BuiltProblem(
+            sym, transcription, time.perf_counter() - started, content_key(transcription)
+        )
         built.use_cached_build()
         _CACHE[key] = built
         while len(_CACHE) > CACHE_SIZE:
             _CACHE.popitem(last=False)
         return built, True
+
+
+def content_key(transcription: ParametricTranscription) -> str:
+    """SHA-256 of the serialized graphs of the pieces the C build replaces (≈ 20 ms): exactly
+    what the C code is generated from, so a cached build of other graphs is never loaded
+    (:mod:`pedexo.native` adds CasADi's version, the compiler and its flags)."""
+    digest = hashlib.sha256()
+    for name in COMPILED_PIECES:
+        digest.update(transcription.pieces[name].serialize().encode())
+    return digest.hexdigest()
 
 
 def clear_problem_cache() -> None:
