@@ -123,7 +123,11 @@ def test_structural_and_bound_options():
     for overrides in ({"n_sd": 1.0}, {"torque_limit": 90.0}, {"clearance": 0.05}):
         assert built_problem(dataclasses.replace(ONE_PASS, **overrides), model)[0] is base
     for overrides in ({"nodes": 14}, {"torque_regularization": 1e-3}, {"design_friction": 0.3}):
-        assert built_problem(dataclasses.replace(ONE_PASS, **overrides), model)[0] is not base
+        other = built_problem(dataclasses.replace(ONE_PASS, **overrides), model)[0]
+        assert other is not base
+        # the C build's key is the per-point pieces' graphs: the number of points and the
+        # objective's weights do not enter them (one C library), the design friction does
+        assert (other.key == base.key) == ("design_friction" not in overrides), overrides
 
 
 def test_problem_pickles_as_its_options():
