@@ -47,15 +47,15 @@ if TYPE_CHECKING:  # the names below load on first use (see __getattr__)
         SPEEDS,
         Gait,
         GaitOptions,
+        GaitProblem,
         NormativeComparison,
         NormativeOptions,
         ReferenceGait,
-        Spatiotemporal,
         compare_to_normative,
         optimize_gait,
         reference_gait,
-        spatiotemporal,
     )
+    from .gait.spatiotemporal import Spatiotemporal, spatiotemporal
     from .library import Library, LibraryOptions, library
     from .simulation import (
         IOFL,
@@ -100,6 +100,7 @@ _STAGES: dict[str, tuple[str, ...]] = {
         "SPEEDS",
         "Gait",
         "GaitOptions",
+        "GaitProblem",
         "NormativeComparison",
         "NormativeOptions",
         "ReferenceGait",
@@ -167,6 +168,7 @@ __all__ = [
     "FrameFit",
     "Gait",
     "GaitOptions",
+    "GaitProblem",
     "Impact",
     "InvalidInputError",
     "Library",

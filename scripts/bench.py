@@ -167,20 +167,97 @@ def casadi_cases() -> list[Case]:
 
 
 def optimization_cases() -> list[Case]:
+    """optimize_gait cold (fresh process cache: build + solve + check), a new child on the
+    reused build (cold start), and a library case (warm start from a solved neighbour), each
+    with the NLP's per-point pieces in C (cached build, :mod:`pedexo.native`) and in CasADi's
+    virtual machine (``PEDEXO_CC=``: no compiler, e.g. the first run on a machine), beside the
+    direct build of the same NLP (numbers baked in, CasADi's own derivatives: the
+    pre-issue-12 path) measured in the same run."""
+    from pedexo.gait import GaitProblem
+    from pedexo.gait.optimization import direct_solution
+    from pedexo.gait.problem import clear_problem_cache
+    from pedexo.gait.verification import verify_open_loop
+
     child, fit, model = _child8()
-    runs = []
-    for _ in range(5):
+    child9 = pedexo.Child.from_age(9)
+    fit9 = pedexo.fit_exoskeleton(child9)
+    model9 = pedexo.BipedModel.from_child(child9, fit9)
+    compiled = _compile_gait_pieces(model)
+    print(f"optimize: C build of the NLP pieces cached: {compiled}")
+    kinds = ("cold", "reused", "warm", "cold vm", "warm vm", "peer")
+    runs: dict[str, list[dict[str, float]]] = {kind: [] for kind in kinds}
+
+    def timed(kind: str, fn: Callable[[], pedexo.Gait]) -> pedexo.Gait:
         start = time.perf_counter()
-        runs.append(pedexo.optimize_gait(model, child, fit=fit))
-        runs[-1].stats["end_to_end"] = time.perf_counter() - start
-    for key, label, target in (
-        ("end_to_end", "optimize: optimize_gait end to end (5 runs)", "near 1.7 s (issue 10)"),
-        ("build_time", "  NLP build", ""),
-        ("solve_time", "  IPOPT solve (incl. a no-lift-off re-solve if needed)", "<= 1.0 s"),
-    ):
-        value = statistics.median(r.stats[key] for r in runs)
+        gait = fn()
+        runs[kind].append({**gait.stats, "end_to_end": time.perf_counter() - start})
+        return gait
+
+    for _ in range(5):
+        for suffix, wrap in (("", lambda fn: fn), (" vm", _without_compiler)):
+            clear_problem_cache()
+            gait = timed("cold" + suffix, wrap(lambda: pedexo.optimize_gait(model, child, fit=fit)))
+            if not suffix:
+                timed("reused", lambda: GaitProblem().solve(model9, child9, fit=fit9))
+            timed(
+                "warm" + suffix,
+                wrap(lambda g=gait: GaitProblem().solve(model9, child9, initial=g, fit=fit9)),
+            )
+        start = time.perf_counter()
+        _, _, stats = direct_solution(
+            model, child, options=pedexo.GaitOptions(min_liftoff_margin=None)
+        )
+        stats["end_to_end"] = time.perf_counter() - start
+        stats["iterations"] = stats["iter_count"]
+        runs["peer"].append(stats)
+    for run in runs.values():
+        for r in run:
+            r["per_iteration"] = r["solve_time"] / max(1, r["iterations"])
+    check = median_time(lambda: verify_open_loop(gait, model, gait_options(gait)), min_time=0.5)
+
+    def med(kind: str, key: str) -> float:
+        return statistics.median(r[key] for r in runs[kind])
+
+    backends = {
+        kind: sorted({str(r.get("nlp_backend", "-")) for r in runs[kind]}) for kind in kinds
+    }
+    rows = [
+        (
+            "optimize: optimize_gait cold (build + solve + check)",
+            med("cold", "end_to_end"),
+            "<= 0.8 s",
+        ),
+        ("  NLP build (C pieces loaded from the cache)", med("cold", "build_time"), ""),
+        ("  IPOPT solve", med("cold", "solve_time"), ""),
+        ("  per IPOPT iteration", med("cold", "per_iteration"), ""),
+        ("  open-loop check (verify_open_loop)", check, ""),
+        ("  CasADi's virtual machine (no C compiler)", med("cold vm", "end_to_end"), ""),
+        ("    NLP build", med("cold vm", "build_time"), ""),
+        ("    IPOPT solve", med("cold vm", "solve_time"), ""),
+        ("    per IPOPT iteration", med("cold vm", "per_iteration"), ""),
+        ("optimize: new child, reused build, cold start", med("reused", "end_to_end"), ""),
+        (
+            "optimize: library case (reused build, warm start)",
+            med("warm", "end_to_end"),
+            "<= 0.3 s",
+        ),
+        ("  IPOPT solve (warm)", med("warm", "solve_time"), ""),
+        ("  CasADi's virtual machine (no C compiler)", med("warm vm", "end_to_end"), ""),
+        ("    IPOPT solve (warm)", med("warm vm", "solve_time"), ""),
+        ("  peer: direct build (numbers baked in, CasADi AD)", med("peer", "end_to_end"), ""),
+        ("    build", med("peer", "build_time"), ""),
+        ("    IPOPT solve", med("peer", "solve_time"), ""),
+        ("    per IPOPT iteration", med("peer", "per_iteration"), ""),
+    ]
+    for label, value, target in rows:
         print(f"{label:60s} {_format(value):>11s}  {target}")
-    print(f"{'  iterations':60s} {statistics.median(r.stats['iterations'] for r in runs):>11.0f}")
+    for kind in kinds:
+        label = f"  iterations {kind} (NLP pieces: {', '.join(backends[kind])})"
+        print(f"{label:60s} {med(kind, 'iterations'):>11.0f}")
+    ratio = med("peer", "per_iteration") / med("cold", "per_iteration")
+    print(f"{'  per-iteration speed-up over the direct build':60s} {ratio:>10.2f}x")
+    ratio = med("cold vm", "per_iteration") / med("cold", "per_iteration")
+    print(f"{'  per-iteration speed-up of the C pieces over the VM':60s} {ratio:>10.2f}x")
     try:
         import pydrake  # noqa: F401
     except ImportError:
@@ -188,8 +265,30 @@ def optimization_cases() -> list[Case]:
     return []
 
 
+def _compile_gait_pieces(model: pedexo.BipedModel) -> bool:
+    """Compile (or find cached) the C build of the default options' NLP pieces, both passes,
+    before anything is timed; False when there is no compiler."""
+    import dataclasses
+
+    from pedexo import native
+    from pedexo.gait.problem import built_problem
+
+    done = True
+    options = pedexo.GaitOptions()
+    for opts in (dataclasses.replace(options, min_liftoff_margin=None), options):
+        built, _ = built_problem(opts, model)
+        done &= native.compile_functions(built.pieces(), "gait", built.key) is not None
+    return done
+
+
+def gait_options(gait: pedexo.Gait) -> pedexo.GaitOptions:
+    """The options a gait was optimized with."""
+    return pedexo.GaitOptions.from_dict(gait.options)
+
+
 def _without_compiler(fn: Callable[[], object]) -> Callable[[], object]:
-    """``fn`` with ``PEDEXO_CC`` empty: the compiled loop stays in CasADi's virtual machine."""
+    """``fn`` with ``PEDEXO_CC`` empty: the compiled loop and a gait NLP built inside ``fn``
+    stay in CasADi's virtual machine."""
 
     def run() -> object:
         before = os.environ.get("PEDEXO_CC")

@@ -6,6 +6,9 @@
 * :mod:`~pedexo.gait.options` (:class:`GaitOptions`) → :mod:`~pedexo.gait.optimization`
   (:func:`optimize_gait`, on the schemes of :mod:`~pedexo.gait.collocation`) →
   :mod:`~pedexo.gait.gait` (:class:`Gait`), checked by :mod:`~pedexo.gait.verification`;
+* :mod:`~pedexo.gait.problem` (:class:`GaitProblem`): the same optimization built once per
+  problem structure (:mod:`~pedexo.gait.parametric`, the child as CasADi parameters) and solved
+  for many children, warm-started from a neighbour;
 * :mod:`~pedexo.gait.manifold`: the zero-dynamics manifold h(s) of a gait (16), fast;
 * :mod:`~pedexo.gait.normative`: :class:`NormativeOptions` → :func:`compare_to_normative` →
   :class:`NormativeComparison`, a gait's joint moments, powers and ground force against the
@@ -21,6 +24,7 @@ from .manifold import Manifold
 from .normative import NormativeComparison, NormativeOptions, compare_to_normative
 from .optimization import optimize_gait
 from .options import GaitOptions
+from .problem import GaitProblem
 from .reference import ReferenceGait, reference_gait
 from .schwartz import SPEEDS
 from .spatiotemporal import Spatiotemporal, spatiotemporal
@@ -30,6 +34,7 @@ __all__ = [
     "SPEEDS",
     "Gait",
     "GaitOptions",
+    "GaitProblem",
     "Manifold",
     "NormativeComparison",
     "NormativeOptions",

@@ -16,6 +16,8 @@ half Chebyshev spacing), where impacts make the motion fastest.
 
 from __future__ import annotations
 
+import bisect
+import functools
 from collections.abc import Callable
 
 import casadi as ca
@@ -23,7 +25,15 @@ import numpy as np
 
 from .options import GaitOptions
 
-__all__ = ["Collocation", "HermiteSimpson", "Radau", "Trapezoidal", "collocation", "knots"]
+__all__ = [
+    "Collocation",
+    "HermiteSimpson",
+    "Radau",
+    "TorqueProfile",
+    "Trapezoidal",
+    "collocation",
+    "knots",
+]
 
 Defect = tuple[object, str]
 """A CasADi expression that must vanish, and its name."""
@@ -67,21 +77,73 @@ class Collocation:
         """The constraints of interval k on the point matrices q, dq, ddq (5, P), u (4, P)."""
         raise NotImplementedError
 
-    def torque_profile(self, u: np.ndarray, T: float) -> Callable[[float], np.ndarray]:
-        """u(t) (4,) [N·m] of the step of period T [s] from the torques at the points (P, 4)."""
+    def torque_profile(self, u: np.ndarray, T: float) -> TorqueProfile:
+        """u(t) [N·m] of the step of period T [s] from the torques at the points (P, 4): a
+        :class:`TorqueProfile` (one polynomial per interval, evaluated at a time or at an
+        array of times)."""
+        return TorqueProfile(self.knots * float(T), self.torque_coefficients(u))
+
+    def torque_coefficients(self, u: np.ndarray) -> np.ndarray:
+        """(N, n, 4) coefficients of each interval's torque polynomial in the interval's
+        normalized time x ∈ [0, 1], highest power first, from the torques at the points
+        (P, 4) [N·m]."""
         u = np.asarray(u, dtype=float)
-        bounds = self.knots * T
-        last = len(bounds) - 2
+        index, basis = self._torque_basis()
+        return np.einsum("jc,kjm->kcm", basis, u[index])
+
+    def _torque_basis(self) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
+        """(point indices (N, n) of each interval's torque polynomial, basis (n, n): row j
+        the coefficients, highest power first, of the polynomial that is 1 at the interval's
+        j-th of those points and 0 at the others)."""
+        raise NotImplementedError
+
+
+class TorqueProfile:
+    """u(t) (4,) [N·m] of a step: one polynomial per interval (:meth:`Collocation.torque_profile`).
+
+    ``profile(t)`` takes a time [s] (→ (4,)) or an array of times (→ (n, 4)); a time at a knot
+    belongs to the interval that starts there, times outside the step to the first or last
+    interval. :meth:`interval` gives the polynomial of one interval on its closed span.
+
+    Attributes:
+        bounds: the knot times (N + 1,) [s]; coefficients: (N, n, 4), highest power first, in
+            the normalized time of each interval.
+    """
+
+    def __init__(self, bounds: np.ndarray, coefficients: np.ndarray) -> None:
+        self.bounds = np.asarray(bounds, dtype=float)
+        self.coefficients = np.asarray(coefficients, dtype=float)
+        self._bounds = [float(b) for b in self.bounds]
+        self._last = len(self.coefficients) - 1
+        self._intervals = [self._polynomial(k) for k in range(len(self.coefficients))]
+
+    def _polynomial(self, k: int) -> Callable[[float], np.ndarray]:
+        start, width = self._bounds[k], self._bounds[k + 1] - self._bounds[k]
+        c = self.coefficients[k]
+        powers = np.arange(len(c) - 1, -1, -1, dtype=float)
 
         def evaluate(time_: float) -> np.ndarray:
-            k = min(max(int(np.searchsorted(bounds, time_, side="right")) - 1, 0), last)
-            x = (time_ - bounds[k]) / (bounds[k + 1] - bounds[k])
-            return self._interval_torque(u, k, x)
+            return ((time_ - start) / width) ** powers @ c
 
         return evaluate
 
-    def _interval_torque(self, u: np.ndarray, k: int, x: float) -> np.ndarray:  # pragma: no cover
-        raise NotImplementedError
+    def interval(self, k: int) -> Callable[[float], np.ndarray]:
+        """u(t) (4,) [N·m] of interval k's polynomial alone, at any time [s] (also at its two
+        knots, where the profile may jump)."""
+        return self._intervals[k]
+
+    def __call__(self, time_: float | np.ndarray) -> np.ndarray:
+        if np.ndim(time_) == 0:
+            k = min(max(bisect.bisect_right(self._bounds, float(time_)) - 1, 0), self._last)
+            return self._intervals[k](float(time_))
+        t = np.asarray(time_, dtype=float)
+        rows = np.clip(np.searchsorted(self.bounds, t, side="right") - 1, 0, self._last)
+        x = (t - self.bounds[rows]) / (self.bounds[rows + 1] - self.bounds[rows])
+        c = self.coefficients[rows]  # (n, terms, 4)
+        value = c[:, 0]
+        for j in range(1, c.shape[1]):
+            value = value * x[:, None] + c[:, j]
+        return value
 
 
 class Trapezoidal(Collocation):
@@ -104,8 +166,9 @@ class Trapezoidal(Collocation):
             (dq[:, b] - dq[:, a] - h / 2 * (ddq[:, a] + ddq[:, b]), f"trap_dq@{k}"),
         ]
 
-    def _interval_torque(self, u: np.ndarray, k: int, x: float) -> np.ndarray:
-        return u[k] * (1 - x) + u[k + 1] * x
+    def _torque_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        k = np.arange(self.intervals)
+        return np.column_stack([k, k + 1]), np.array([[-1.0, 1.0], [1.0, 0.0]])
 
 
 class HermiteSimpson(Collocation):
@@ -149,9 +212,11 @@ class HermiteSimpson(Collocation):
             out.append((u[:, m] - 0.5 * (u[:, a] + u[:, b]), f"hs_mid_u@{k}"))
         return out
 
-    def _interval_torque(self, u: np.ndarray, k: int, x: float) -> np.ndarray:
-        a, m, b = u[2 * k], u[2 * k + 1], u[2 * k + 2]
-        return a * (1 - x) * (1 - 2 * x) + m * 4 * x * (1 - x) + b * x * (2 * x - 1)
+    def _torque_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        # knot, midpoint, knot: (1 − x)(1 − 2x), 4x(1 − x), x(2x − 1)
+        k = 2 * np.arange(self.intervals)
+        basis = np.array([[2.0, -3.0, 1.0], [-4.0, 4.0, 0.0], [2.0, -1.0, 0.0]])
+        return np.column_stack([k, k + 1, k + 2]), basis
 
 
 class Radau(Collocation):
@@ -168,19 +233,11 @@ class Radau(Collocation):
     def __init__(self, knot_times: np.ndarray, *, degree: int = 5):
         d = int(degree)
         self.degree = d
-        self.nodes = np.array([0.0, *ca.collocation_points(d, "radau")])
-        D = np.zeros((d + 1, d + 1))  # D[r, c] = dL_r/dτ at node c
-        quad = np.zeros(d + 1)
-        for r in range(d + 1):
-            poly = np.poly1d([1.0])
-            for m in range(d + 1):
-                if m != r:
-                    poly *= np.poly1d([1.0, -self.nodes[m]]) / (self.nodes[r] - self.nodes[m])
-            D[r] = np.polyder(poly)(self.nodes)
-            quad[r] = np.polyint(poly)(1.0)
-        self.derivative = D
-        self.quadrature = quad
-        self.torque_basis = _lagrange_coefficients(self.nodes[1:])
+        nodes, D, quad, basis = _radau_tables(d)
+        self.nodes = nodes.copy()
+        self.derivative = D.copy()  # D[r, c] = dL_r/dτ at node c
+        self.quadrature = quad.copy()
+        self.torque_basis = basis.copy()
         super().__init__(knot_times)
 
     def _points(self) -> tuple[np.ndarray, np.ndarray]:
@@ -206,24 +263,44 @@ class Radau(Collocation):
     def defects(self, k: int, T, q, dq, ddq, u) -> list[Defect]:
         h = T * float(self.h[k])
         d, D = self.degree, self.derivative
-        cols = list(range(k * d, k * d + d + 1))
         out: list[Defect] = []
         if k == 0:  # the step's first point: the torque the Radau profile has at τ = 0
             start = self.start_weights()
             u0 = sum(float(start[c]) * u[:, c + 1] for c in range(d))
             out.append((u[:, 0] - u0, "radau_u_start"))
+        # the state polynomials' derivatives at the Radau points, one product per interval
+        span = slice(k * d, k * d + d + 1)
+        dq_poly = ca.mtimes(q[:, span], ca.DM(D[:, 1:]))
+        ddq_poly = ca.mtimes(dq[:, span], ca.DM(D[:, 1:]))
         for c in range(1, d + 1):
             j = k * d + c
-            dq_poly = sum(float(D[r, c]) * q[:, cols[r]] for r in range(d + 1))
-            ddq_poly = sum(float(D[r, c]) * dq[:, cols[r]] for r in range(d + 1))
-            out.append((dq_poly - h * dq[:, j], f"radau_q@{k}.{c}"))
-            out.append((ddq_poly - h * ddq[:, j], f"radau_dq@{k}.{c}"))
+            out.append((dq_poly[:, c - 1] - h * dq[:, j], f"radau_q@{k}.{c}"))
+            out.append((ddq_poly[:, c - 1] - h * ddq[:, j], f"radau_dq@{k}.{c}"))
         return out
 
-    def _interval_torque(self, u: np.ndarray, k: int, x: float) -> np.ndarray:
+    def _torque_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        # the degree d − 1 Lagrange polynomial through the interval's d Radau points
         d = self.degree
-        powers = x ** np.arange(d - 1, -1, -1)
-        return (self.torque_basis @ powers) @ u[k * d + 1 : k * d + d + 1]
+        start = d * np.arange(self.intervals)[:, None] + 1
+        return start + np.arange(d)[None, :], self.torque_basis
+
+
+@functools.cache
+def _radau_tables(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(nodes 0 and the d Radau points (d + 1,), derivative matrix D[r, c] = dL_r/dτ at node c,
+    quadrature weights of the d + 1 Lagrange polynomials on [0, 1], torque basis) of degree d
+    (computed once per degree)."""
+    nodes = np.array([0.0, *ca.collocation_points(d, "radau")])
+    D = np.zeros((d + 1, d + 1))
+    quad = np.zeros(d + 1)
+    for r in range(d + 1):
+        poly = np.poly1d([1.0])
+        for m in range(d + 1):
+            if m != r:
+                poly *= np.poly1d([1.0, -nodes[m]]) / (nodes[r] - nodes[m])
+        D[r] = np.polyder(poly)(nodes)
+        quad[r] = np.polyint(poly)(1.0)
+    return nodes, D, quad, _lagrange_coefficients(nodes[1:])
 
 
 def _lagrange_coefficients(nodes: np.ndarray) -> np.ndarray:
