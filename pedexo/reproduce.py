@@ -16,12 +16,12 @@ One table puts the paper's values (Tables 2, 5 and 6, Section 6) beside both.
 
 from __future__ import annotations
 
+import contextlib
 import json
-import multiprocessing
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,30 +29,20 @@ from ._files import StagedFolder, jsonable, write_text_atomic
 from ._version import __version__
 from .comparison import ModeResult, comparison_table
 from .dynamics import BipedModel
-from .errors import PedexoError
 from .fitting import Child, build_urdf, fit_exoskeleton
-from .gait import Gait, GaitOptions, compare_to_normative, optimize_gait, spatiotemporal
+from .gait import Gait, compare_to_normative, spatiotemporal
 from .paper import PAPER
-from .simulation import (
-    FeedforwardPD,
-    PhasePD,
-    PoincareResult,
-    Simulation,
-    poincare_analysis,
-    simulate,
+from .reproduce_modes import (
+    InlineRunner,
+    Runner,
+    WorkerRunner,
+    default_mode,
+    paper_mode,
 )
+from .simulation import PoincareResult, Simulation
 from .viz import export_html, save_all_plots
 
 __all__ = ["PAPER", "ModeResult", "ReproduceResult", "reproduce"]
-
-DURATION = 5.0
-"""Simulated time of each closed-loop walk [s] (the paper's Figure 6)."""
-MUJOCO_DURATION = 10.0
-"""Simulated time of the MuJoCo walk [s]."""
-STABILITY: dict[str, Any] = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
-"""Tolerances of the Poincaré maps (Newton's tolerance 1e-5; ``delta`` is the step of
-``method="fd"``): with the exact sensitivities the eigenvalues are within 1e-8 of tighter
-runs (within 5e-4 with finite differences; see :func:`pedexo.poincare_analysis`)."""
 
 
 @dataclass
@@ -155,47 +145,19 @@ def _run(
     model = BipedModel.from_urdf(urdf)
     done("urdf")
 
-    result.paper, result.default = _both_modes(model, child, fit, progress, **modes)
-    done("modes")
-    result.files["gait_paper"] = result.paper.gait.save(folder / f"gait{tag}_paper.json")
-    result.files["sim_paper"] = result.paper.simulation.save(folder / f"sim{tag}_paper.npz")
-    result.files["gait"] = result.default.gait.save(folder / f"gait{tag}.json")
-    result.files["simulation"] = result.default.simulation.save(folder / f"sim{tag}.npz")
-    if result.default.mujoco is not None:
-        result.files["mujoco"] = result.default.mujoco.save(folder / f"mujoco{tag}.npz")
-    if result.paper.mujoco is not None:
-        result.files["mujoco_paper"] = result.paper.mujoco.save(folder / f"mujoco{tag}_paper.npz")
-    stabilities = {
-        name: mode.stability.to_dict()
-        for name, mode in (("paper", result.paper), ("default", result.default))
-        if mode.stability is not None
-    }
-    if stabilities:
-        text = json.dumps(jsonable(stabilities), indent=1)
-        result.files["stability"] = write_text_atomic(text, folder / f"stability{tag}.json")
-    for suffix, mode in (("", result.default), ("_paper", result.paper)):
-        path = folder / f"normative{tag}{suffix}.csv"
-        result.files[f"normative{suffix}"] = compare_to_normative(mode.gait).save(path)
-    done("mode files")
-
-    sim, gait = result.default.simulation, result.default.gait
-    if plots:
-        progress("[4/6] plots")
-        for name, path in save_all_plots(sim, gait, folder / "plots").items():
-            result.files[f"plot:{name}"] = path
-        done("plots")
-    if html:
-        progress("[5/6] playback page")
-        result.files["html"] = export_html(sim, folder / f"playback{tag}.html", ghost=True)
-        done("html")
+    with WorkerRunner() if modes["parallel"] else contextlib.nullcontext(InlineRunner()) as run:
+        _modes(result, model, child, fit, progress, folder, tag, html, plots, modes, run)
+    done("modes, plots and page")
     progress("[6/6] comparison with the paper")
+    paper, default = result.paper, result.default
+    assert paper is not None and default is not None  # _modes sets both
     targets = spatiotemporal(child.leg_length, "Free")
-    result.table = comparison_table(child, fit, targets, result.paper, result.default)
+    result.table = comparison_table(child, fit, targets, paper, default)
     result.summary = {
         "pedexo_version": __version__,
         "inputs": {"age": age, "speed": "Free", "frame": "paper's configuration"},
-        "paper_mode": result.paper.summary(),
-        "default": result.default.summary(),
+        "paper_mode": paper.summary(),
+        "default": default.summary(),
         "timings": result.timings,
         "files": {k: str(v.relative_to(folder)) for k, v in result.files.items()},
     }
@@ -210,116 +172,69 @@ PAPER_HEADER = "[2/6] paper mode: the paper's constraints and PD law (18), as in
 DEFAULT_HEADER = "[3/6] pedexo's default: contact-valid gait, feedforward + PD, checks on"
 
 
-def _both_modes(
+def _modes(
+    result: ReproduceResult,
     model: BipedModel,
     child: Child,
     fit: Any,
     progress: Callable[[str], None],
-    stability: bool,
-    mujoco: bool,
-    parallel: bool,
-) -> tuple[ModeResult, ModeResult]:
-    """(paper mode, pedexo's default). In parallel, paper mode runs in a spawned process (a
-    fresh interpreter: no state shared with this one) while this one runs the default; its
-    progress lines are kept and said with the default's when both are done. The worker is
-    terminated if this process stops (an error, Ctrl-C or SIGTERM)."""
-    if not parallel:
-        progress(PAPER_HEADER)
-        paper = _paper_mode(model, child, fit, progress, stability, mujoco)
-        progress(DEFAULT_HEADER)
-        return paper, _default_mode(model, child, fit, progress, stability, mujoco)
-    with multiprocessing.get_context("spawn").Pool(1) as pool:  # __exit__ terminates it
-        pending = pool.apply_async(_paper_mode_in_worker, (model, child, fit, stability, mujoco))
-        said: list[str] = []
-        default = _default_mode(model, child, fit, said.append, stability, mujoco)
-        paper, paper_said = pending.get()
-    for line in (PAPER_HEADER, *paper_said, DEFAULT_HEADER, *said):
-        progress(line)
-    return paper, default
+    folder: Path,
+    tag: str,
+    html: bool,
+    plots: bool,
+    modes: dict[str, bool],
+    run: Runner,
+) -> None:
+    """Both modes, their files, the plots and the playback page of the default (see
+    :mod:`pedexo.reproduce_modes` for which pieces run where)."""
+    stability, mujoco = modes["stability"], modes["mujoco"]
+    elsewhere = " (in a second process; its results follow the playback page)"
+    progress(PAPER_HEADER + (elsewhere if run.parallel else ""))
+    paper_job = run.submit(paper_mode, model, child, fit, stability, mujoco)
+    if not run.parallel:
+        result.paper = paper_job.collect(progress)
+    progress(DEFAULT_HEADER)
+    default, mujoco_job = default_mode(model, child, fit, progress, stability, mujoco, run)
+    if mujoco_job is not None and not run.parallel:
+        default = replace(default, mujoco=mujoco_job.collect(progress))
+    result.default = default
+    sim, gait = default.simulation, default.gait
+    result.files["gait"] = gait.save(folder / f"gait{tag}.json")
+    result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
+    if plots:
+        progress("[4/6] plots")
+        for name, path in save_all_plots(sim, gait, folder / "plots").items():
+            result.files[f"plot:{name}"] = path
+    if html:
+        progress("[5/6] playback page")
+        result.files["html"] = export_html(sim, folder / f"playback{tag}.html", ghost=True)
+    if run.parallel:
+        progress("      paper mode:")
+        result.paper = paper_job.collect(progress)
+        if mujoco_job is not None:
+            progress("      pedexo's default:")
+            result.default = replace(default, mujoco=mujoco_job.collect(progress))
+    _mode_files(result, folder, tag)
 
 
-def _paper_mode_in_worker(
-    model: BipedModel, child: Child, fit: Any, stability: bool, mujoco: bool
-) -> tuple[ModeResult, list[str]]:
-    """:func:`_paper_mode` in the worker process of :func:`_both_modes`, with its progress."""
-    said: list[str] = []
-    return _paper_mode(model, child, fit, said.append, stability, mujoco), said
-
-
-def _paper_mode(
-    model: BipedModel,
-    child: Child,
-    fit: Any,
-    progress: Callable[[str], None],
-    stability: bool,
-    mujoco: bool,
-) -> ModeResult:
-    gait = optimize_gait(model, child, fit=fit, options=GaitOptions.paper())
-    law = PhasePD(gait)
-    # the paper's simulation does not look
-    unchecked: dict[str, Any] = {"check_stance_force": False}
-    sim = simulate(model, gait, law, duration=DURATION, **unchecked)
-    checked = simulate(model, gait, law, duration=DURATION)
-    progress(
-        f"      {sim.outcome} as in the paper, {len(sim.step_periods)} steps; with the contact "
-        f"checks on: {checked.outcome}"
-        + (
-            f" at {checked.failure_time:.3f} s ({checked.failure_detail})"
-            if not checked.completed
-            else ""
-        )
-    )
-    poincare = _stability(model, gait, law, progress, stability, **unchecked)
-    walk = _mujoco(model, gait, law, progress) if mujoco else None
-    return ModeResult("paper mode", gait, sim, checked, poincare, walk)
-
-
-def _default_mode(
-    model: BipedModel,
-    child: Child,
-    fit: Any,
-    progress: Callable[[str], None],
-    stability: bool,
-    mujoco: bool,
-) -> ModeResult:
-    gait = optimize_gait(model, child, fit=fit)
-    law = FeedforwardPD(gait)
-    sim = simulate(model, gait, law, duration=DURATION)
-    progress(
-        f"      {gait.stats['iterations']} iterations, step period {gait.step_period:.4f} s; "
-        f"5 s walk: {sim.outcome}, {len(sim.step_periods)} steps"
-    )
-    poincare = _stability(model, gait, law, progress, stability)
-    walk = _mujoco(model, gait, law, progress) if mujoco else None
-    return ModeResult("pedexo default", gait, sim, sim, poincare, walk)
-
-
-def _mujoco(
-    model: BipedModel, gait: Gait, law: Any, progress: Callable[[str], None]
-) -> Simulation | None:
-    """The same walk in MuJoCo, or None (with a note) when MuJoCo is not installed."""
-    try:
-        walk = simulate(model, gait, law, duration=MUJOCO_DURATION, engine="mujoco")
-    except ImportError:
-        progress("      MuJoCo is not installed (pip install pedexo[mujoco]): no MuJoCo walk")
-        return None
-    end = f" at {walk.failure_time:.3f} s" if not walk.completed else ""
-    progress(f"      MuJoCo: {walk.outcome}{end}, {len(walk.step_periods)} steps")
-    return walk
-
-
-def _stability(
-    model: BipedModel,
-    gait: Gait,
-    law: Any,
-    progress: Callable[[str], None],
-    enabled: bool,
-    **options: Any,
-) -> PoincareResult | None:
-    if not enabled:
-        return None
-    try:
-        return poincare_analysis(model, gait, law, **STABILITY, **options)
-    except PedexoError as error:  # no fixed point is a result, reported in the table
-        progress(f"      Poincaré analysis failed: {error}")
-        return None
+def _mode_files(result: ReproduceResult, folder: Path, tag: str) -> None:
+    """The files of both modes but the default's gait and walk (written before the plots)."""
+    paper, default = result.paper, result.default
+    assert paper is not None and default is not None
+    result.files["gait_paper"] = paper.gait.save(folder / f"gait{tag}_paper.json")
+    result.files["sim_paper"] = paper.simulation.save(folder / f"sim{tag}_paper.npz")
+    if default.mujoco is not None:
+        result.files["mujoco"] = default.mujoco.save(folder / f"mujoco{tag}.npz")
+    if paper.mujoco is not None:
+        result.files["mujoco_paper"] = paper.mujoco.save(folder / f"mujoco{tag}_paper.npz")
+    stabilities = {
+        name: mode.stability.to_dict()
+        for name, mode in (("paper", paper), ("default", default))
+        if mode.stability is not None
+    }
+    if stabilities:
+        text = json.dumps(jsonable(stabilities), indent=1)
+        result.files["stability"] = write_text_atomic(text, folder / f"stability{tag}.json")
+    for suffix, mode in (("", default), ("_paper", paper)):
+        path = folder / f"normative{tag}{suffix}.csv"
+        result.files[f"normative{suffix}"] = compare_to_normative(mode.gait).save(path)

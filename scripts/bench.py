@@ -437,6 +437,7 @@ def reproduce_cases() -> list[Case]:
             subprocess.run(
                 [sys.executable, "-m", "pedexo", "reproduce", "-q", "--out", folder + "/r"],
                 check=True,
+                stdout=subprocess.DEVNULL,  # the table
             )
             runs.append(time.perf_counter() - start)
         timings = json.loads((Path(folder) / "r" / "summary8.json").read_text())["timings"]

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import pedexo
-from pedexo.reproduce import PAPER, _paper_mode, reproduce
+from pedexo.reproduce import PAPER, reproduce
+from pedexo.reproduce_modes import mujoco_walk, paper_mode
 
 
 @pytest.fixture(scope="module")
@@ -92,14 +93,14 @@ def test_paper_mode_is_reported_honestly(run):
 
 
 def test_paper_mode_from_the_worker_process_is_this_process_result(run):
-    """``reproduce`` computes paper mode in a spawned process while it computes the default:
-    the worker's gait, walks, Poincaré analysis and MuJoCo walk are this process's, bit for
-    bit, and its progress lines come in order."""
+    """``reproduce`` computes paper mode (and the default's MuJoCo walk) in a spawned process
+    while it computes the default: the worker's gait, walks, Poincaré analysis and MuJoCo walk
+    are this process's, bit for bit, and the progress lines come in order."""
     result, lines = run
     child = pedexo.Child.from_age(8)
     fit = pedexo.fit_exoskeleton(child, snap_to_hole=False)
     model = pedexo.BipedModel.from_urdf(pedexo.build_urdf(child, fit))
-    here = _paper_mode(model, child, fit, lambda line: None, True, True)
+    here, _ = paper_mode(model, child, fit, True, True)
     there = result.paper
     for name in ("t", "q", "dq", "u", "stance_force"):
         assert np.array_equal(getattr(here.gait, name), getattr(there.gait, name)), name
@@ -109,6 +110,10 @@ def test_paper_mode_from_the_worker_process_is_this_process_result(run):
         for name in ("t", "q", "dq", "u"):
             assert np.array_equal(getattr(a, name), getattr(b, name)), (walk, name)
     assert np.array_equal(here.stability.eigenvalues, there.stability.eigenvalues)
+    default = result.default
+    walk, _ = mujoco_walk(model, default.gait, pedexo.FeedforwardPD(default.gait))
+    for name in ("t", "q", "dq", "u", "stance_force"):
+        assert np.array_equal(getattr(walk, name), getattr(default.mujoco, name)), name
     order = [
         next(i for i, line in enumerate(lines) if line.startswith(f"[{k}/6]")) for k in (2, 3, 4)
     ]
