@@ -20,7 +20,9 @@ changes a result. Both users go through this module: the gait NLP's per-point pi
   A library is compiled in a temporary folder beside it and renamed into place, so parallel
   processes see all or nothing; a file that does not load is rebuilt once. A background build
   (:func:`generate_source` with ``exclusive=True``) claims its library with a lock file, so
-  that parallel workers compile it once.
+  that parallel workers compile it once. The cache keeps the :data:`KEEP` libraries used last
+  (:func:`prune`, after each build; a load marks a library used): every change of the code or
+  of a gait makes new ones, and nothing else would remove the old.
 
 Every failure (no compiler, a compiler error, an unreadable file) returns ``None``: the caller
 keeps the virtual machine, which computes the same numbers.
@@ -28,6 +30,7 @@ keeps the virtual machine, which computes the same numbers.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -41,6 +44,7 @@ import casadi as ca
 
 __all__ = [
     "FLAGS",
+    "KEEP",
     "TIMEOUT",
     "PendingBuild",
     "cache_dir",
@@ -50,6 +54,7 @@ __all__ = [
     "library_path",
     "load_cached",
     "private_cache",
+    "prune",
 ]
 
 FLAGS = ("-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
@@ -58,6 +63,9 @@ virtual machine's arithmetic, bit for bit)."""
 
 TIMEOUT = 300.0
 """Longest a compilation may take [s]."""
+
+KEEP = 64
+"""Shared libraries the cache keeps (the ones used last; about 0.2 MB each)."""
 
 
 def compiler() -> str | None:
@@ -151,6 +159,7 @@ class PendingBuild:
         try:
             subprocess.run(self._command, check=True, capture_output=True, timeout=TIMEOUT)
             os.replace(self._built, self.target)  # atomic: parallel runs see all or nothing
+            prune(self.target.parent)
             return True
         except (OSError, subprocess.SubprocessError):
             return False
@@ -231,6 +240,27 @@ def compile_functions(
 def _load(functions: list[ca.Function], path: Path) -> list[ca.Function] | None:
     """The functions of a built library by name, or ``None`` when it does not load."""
     try:
-        return [ca.external(fn.name(), str(path)) for fn in functions]
+        loaded = [ca.external(fn.name(), str(path)) for fn in functions]
     except RuntimeError:
         return None
+    with contextlib.suppress(OSError):
+        os.utime(path)  # used now: kept by prune()
+    return loaded
+
+
+def prune(folder: Path, keep: int | None = None) -> list[Path]:
+    """Remove all but the ``keep`` (default :data:`KEEP`) shared libraries of ``folder`` used
+    last (by modification time, which a load refreshes); returns the removed paths. A process
+    that has one of them loaded keeps it (the file goes when it is closed); one about to load
+    it finds it gone and rebuilds it."""
+    libraries = []
+    for path in folder.glob("*.so"):
+        with contextlib.suppress(OSError):
+            libraries.append((path.stat().st_mtime, path))
+    libraries.sort(reverse=True)
+    removed = []
+    for _, path in libraries[KEEP if keep is None else keep :]:
+        with contextlib.suppress(OSError):
+            path.unlink()
+            removed.append(path)
+    return removed

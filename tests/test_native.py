@@ -122,3 +122,28 @@ def test_a_background_build_is_claimed_by_one_process(cache):
     taken = native.generate_source([f], "h", "k", exclusive=True)
     assert taken is not None and taken.run() and again.run()
     assert not list(cache.glob("*.lock")) and len(list(cache.glob("h-*.so"))) == 1
+
+
+@pytest.mark.skipif(native.compiler() is None, reason="no C compiler")
+def test_the_cache_keeps_the_libraries_used_last(cache, monkeypatch):
+    """Each build prunes the cache to the KEEP libraries used last; loading one marks it used."""
+    monkeypatch.setattr(native, "KEEP", 3)
+    cache.mkdir(mode=0o700)
+    old = [cache / f"old-{i}.so" for i in range(4)]
+    for age, path in enumerate(old):
+        path.write_bytes(b"x")
+        os.utime(path, (1e9 + age, 1e9 + age))  # old-0 is the oldest
+    lock = cache / "old-0.so.lock"
+    lock.write_bytes(b"")
+    f = _function("h")
+    built = native.compile_functions([f], "h", "k")  # keeps itself and old-3, old-2
+    assert built is not None
+    assert sorted(p.name for p in cache.glob("*.so")) == sorted(
+        [native.library_path("h", "k").name, "old-2.so", "old-3.so"]
+    )
+    assert lock.exists()  # only libraries are pruned
+    os.utime(cache / "old-3.so", (1e9, 1e9))
+    native.load_cached([f], "h", "k")  # a load refreshes its library's time
+    assert native.library_path("h", "k").stat().st_mtime > 1e9 + 10
+    assert set(native.prune(cache, keep=1)) == {cache / "old-2.so", cache / "old-3.so"}
+    assert [p.name for p in cache.glob("*.so")] == [native.library_path("h", "k").name]
