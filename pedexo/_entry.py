@@ -11,6 +11,7 @@ import sys
 from collections.abc import Sequence
 
 from .errors import Terminated, raise_terminated
+from .interrupts import deferred_interrupts
 
 __all__ = ["main"]
 
@@ -19,7 +20,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Load the command line and run it; returns the exit status."""
     try:
         signal.signal(signal.SIGTERM, raise_terminated)
-        from .cli import main as run  # the heavy imports happen here
+        with deferred_interrupts():  # a library may swallow an exception raised as it loads
+            from .cli import main as run  # the heavy imports happen here
     except KeyboardInterrupt:
         print("pedexo: interrupted", file=sys.stderr)
         return 130

@@ -9,14 +9,18 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
+from .interrupts import deferred_interrupts
+
 __all__ = ["mujoco_engine", "viz"]
 
 
 def viz() -> ModuleType:
-    """:mod:`pedexo.viz` (meshcat, matplotlib)."""
-    return importlib.import_module("pedexo.viz")
+    """:mod:`pedexo.viz` (meshcat, matplotlib); a Ctrl-C while it loads is honoured after."""
+    with deferred_interrupts():
+        return importlib.import_module("pedexo.viz")
 
 
 def mujoco_engine() -> ModuleType:
     """:mod:`pedexo.simulation.mujoco_engine` (MuJoCo, the ``pedexo[mujoco]`` extra)."""
-    return importlib.import_module("pedexo.simulation.mujoco_engine")
+    with deferred_interrupts():
+        return importlib.import_module("pedexo.simulation.mujoco_engine")

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from ._files import check_output_path, jsonable, write_text_atomic
+from ._lazy import viz
 from ._version import __version__
 from .cli_common import (
     EXIT_FAILED,
@@ -57,7 +58,6 @@ from .simulation import (
     poincare_analysis,
     simulate,
 )
-from .viz import export_html, play, save_all_plots
 
 __all__ = [
     "EXIT_FAILED",
@@ -247,7 +247,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         sim.save(target)
         out.say(f"wrote {target}")
     if args.plots:
-        for path in save_all_plots(sim, gait, args.plots).values():
+        for path in viz().save_all_plots(sim, gait, args.plots).values():
             out.say(f"wrote {path}")
     if not sim.completed:
         print(
@@ -282,10 +282,10 @@ def _cmd_play(args: argparse.Namespace) -> int:
     result = _load_result(args.result)
     options = {"ghost": args.ghost, "footprints": not args.no_footprints}
     if args.html:
-        path = export_html(result, args.html, **options)
+        path = viz().export_html(result, args.html, **options)
         out.say(f"wrote {path}")
         return 0
-    with play(result, **options) as viewer:
+    with viz().play(result, **options) as viewer:
         print(f"open {viewer.url} in a browser; press Ctrl+C to stop the server", file=sys.stderr)
         with contextlib.suppress(KeyboardInterrupt):
             while True:

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ._files import StagedFolder, jsonable, write_text_atomic
+from ._lazy import viz
 from ._version import __version__
 from .comparison import ModeResult, comparison_table
 from .dynamics import BipedModel
@@ -40,7 +41,6 @@ from .reproduce_modes import (
     paper_mode,
 )
 from .simulation import PoincareResult, Simulation
-from .viz import export_html, save_all_plots
 
 __all__ = ["PAPER", "ModeResult", "ReproduceResult", "reproduce"]
 
@@ -203,11 +203,11 @@ def _modes(
     result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
     if plots:
         progress("[4/6] plots")
-        for name, path in save_all_plots(sim, gait, folder / "plots").items():
+        for name, path in viz().save_all_plots(sim, gait, folder / "plots").items():
             result.files[f"plot:{name}"] = path
     if html:
         progress("[5/6] playback page")
-        result.files["html"] = export_html(sim, folder / f"playback{tag}.html", ghost=True)
+        result.files["html"] = viz().export_html(sim, folder / f"playback{tag}.html", ghost=True)
     if run.parallel:
         progress("      paper mode:")
         result.paper = paper_job.collect(progress)
