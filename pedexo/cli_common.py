@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from ._files import jsonable
@@ -33,10 +34,23 @@ EXIT_TERMINATED = 143
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line, without the usage block."""
+    """An argument parser whose errors are one line, without the usage block, and name the
+    subcommand (``pedexo urdf: error: ...``) even for the arguments argparse leaves to the
+    top-level parser (unrecognized arguments)."""
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USER_ERROR, f"{self.prog}: error: {message} (see --help)\n")
+
+    def parse_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> argparse.Namespace:
+        known, extras = self.parse_known_args(args, namespace)
+        if extras:
+            command = getattr(known, "command", None)
+            prog = f"{self.prog} {command}" if isinstance(command, str) else self.prog
+            message = f"unrecognized arguments: {' '.join(extras)}"
+            self.exit(EXIT_USER_ERROR, f"{prog}: error: {message} (see --help)\n")
+        return known
 
 
 class Output:

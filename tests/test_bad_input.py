@@ -315,3 +315,17 @@ def test_bad_input_is_one_line_and_exit_2(files, args):
     assert "Traceback" not in stderr and "allow_pickle" not in stderr
     assert len(lines[0]) < 400, lines[0]
     assert _snapshot(files) == before
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["urdf", "--age", "8", "--bogus"],
+        ["stability", "good.json", "--bar", "1"],
+        ["play", "x", "y"],
+    ],
+)
+def test_unknown_arguments_name_the_subcommand(files, args):
+    code, _stdout, stderr = _run(args, files)
+    assert code == 2
+    assert stderr.startswith(f"pedexo {args[0]}: error: unrecognized arguments"), stderr
