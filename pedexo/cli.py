@@ -44,7 +44,7 @@ from .cli_options import add_dataclass_flags, options_from, read_options_file
 from .comparison import simulation_table
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError, Terminated, raise_terminated
-from .export import FORMATS, OPENSIM_MODELS, export
+from .export import FORMATS, OPENSIM_MODELS, export, export_format
 from .fitting import Child, FrameFit, build_urdf, combined_links, fit_exoskeleton
 from .gait import Gait, GaitOptions, optimize_gait, reference_gait
 from .report import gait_results_table, parameter_tables, stability_table
@@ -124,9 +124,10 @@ def _child_and_fit(args: argparse.Namespace) -> tuple[Child, FrameFit]:
     return child, fit
 
 
-def _output_path(path: str | None, *, text: bool) -> str | None:
+def _output_path(path: str | None, *, text: bool, suffix: str) -> str | None:
     """The ``-o`` target checked before any work: ``None`` (none), ``"-"`` (stdout, text
-    outputs only) or a writable regular file or new path."""
+    outputs only) or a writable regular file or new path whose name ends in ``suffix`` (the
+    format written: a gait is JSON, a simulation NPZ)."""
     if path is None:
         return None
     if path == "-":
@@ -134,7 +135,14 @@ def _output_path(path: str | None, *, text: bool) -> str | None:
             raise InvalidInputError("-o", "-", "a file name (this output is binary)")
         return path
     check_output_path(path, "-o")
+    _check_suffix(path, suffix, "-o")
     return path
+
+
+def _check_suffix(path: str, suffix: str, what: str) -> None:
+    """Refuse a file name whose suffix contradicts the format written (``g.npz`` for JSON)."""
+    if Path(path).suffix.lower() != suffix:
+        raise InvalidInputError(what, path, f"a file name ending in {suffix} (the format written)")
 
 
 def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
@@ -155,7 +163,7 @@ def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
 # -- the commands ------------------------------------------------------------------------------
 def _cmd_urdf(args: argparse.Namespace) -> int:
     out = Output(args)
-    target = _output_path(args.output, text=True)
+    target = _output_path(args.output, text=True, suffix=".urdf")
     child, fit = _child_and_fit(args)
     urdf = build_urdf(
         child,
@@ -186,7 +194,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     out = Output(args)
-    target = _output_path(args.output, text=True)
+    target = _output_path(args.output, text=True, suffix=".json")
     check_normative_outputs(args)
     file_values = read_options_file(args.options, "gait") if args.options else {}
     options = options_from(args, GaitOptions, file_values)
@@ -233,7 +241,7 @@ def _sim_options(args: argparse.Namespace, skip: tuple[str, ...] = ()) -> dict[s
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Output(args)
-    target = _output_path(args.output, text=False)
+    target = _output_path(args.output, text=False, suffix=".npz")
     if args.plots is not None:
         plots = Path(args.plots)
         if plots.exists() and not plots.is_dir():
@@ -296,6 +304,7 @@ def _cmd_play(args: argparse.Namespace) -> int:
 def _cmd_export(args: argparse.Namespace) -> int:
     out = Output(args)
     check_output_path(args.output, "-o")
+    export_format(args.output, args.format)  # an unknown or contradicting suffix: before the work
     result = _load_result(args.result)
     path = export(
         result, args.output, args.format, steps=args.steps, opensim_model=args.opensim_model

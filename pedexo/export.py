@@ -85,6 +85,7 @@ __all__ = [
     "MOT_COLUMNS",
     "OPENSIM_MODELS",
     "export",
+    "export_format",
     "walk_table",
 ]
 
@@ -321,10 +322,14 @@ def _write_mat(stream: IO[bytes], table: dict[str, np.ndarray], provenance: dict
     scipy.io.savemat(stream, data, oned_as="column", do_compression=True)
 
 
-def _format_of(path: Path, format: str | None) -> str:
+def export_format(path: str | os.PathLike[str], format: str | None = None) -> str:
+    """The format :func:`export` writes to ``path``: ``format``, or by default the suffix of
+    ``path``; an :class:`InvalidInputError` for an unknown format or a suffix of another
+    format (a MAT file named ``.csv``; ``walk.txt`` with format ``"csv"`` is fine)."""
+    path = Path(path)
     allowed = ", ".join(repr(f) for f in FORMATS)
+    suffix = path.suffix.lower().lstrip(".")
     if format is None:
-        suffix = path.suffix.lower().lstrip(".")
         if suffix not in FORMATS:
             raise InvalidInputError(
                 "format",
@@ -334,7 +339,12 @@ def _format_of(path: Path, format: str | None) -> str:
         return suffix
     if not isinstance(format, str) or format.lower().lstrip(".") not in FORMATS:
         raise InvalidInputError("format", format, f"one of {allowed}")
-    return format.lower().lstrip(".")
+    kind = format.lower().lstrip(".")
+    if suffix in FORMATS and suffix != kind:
+        raise InvalidInputError(
+            "path", str(path), f"a file name ending in .{kind} (the format {kind!r} written)"
+        )
+    return kind
 
 
 def export(
@@ -366,7 +376,7 @@ def export(
         PedexoError: the file cannot be written.
     """
     target = Path(path)
-    kind = _format_of(target, format)
+    kind = export_format(target, format)
     if opensim_model not in OPENSIM_MODELS:
         allowed = ", ".join(repr(m) for m in OPENSIM_MODELS)
         raise InvalidInputError("opensim_model", opensim_model, f"one of {allowed}")

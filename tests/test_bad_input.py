@@ -276,6 +276,14 @@ CASES += [
     )
 ]
 CASES += [("export sim", ["export", "good.npz", "-o", "walk.mot", "--steps", "3"])]
+CASES += [  # a suffix that contradicts the format written
+    ("suffix", ["optimize", "--age", "8", "-o", "g.npz"]),
+    ("suffix", ["simulate", "good.json", "-o", "s.json"]),
+    ("suffix", ["urdf", "--age", "8", "-o", "x.json"]),
+    ("suffix", ["export", "good.npz", "-o", "e.csv", "--format", "mat"]),
+    ("suffix", ["export", "good.json", "-o", "e.mot", "--format", "csv"]),
+]
+
 CASES += [
     ("reproduce", ["reproduce", *a])
     for a in (
@@ -329,3 +337,17 @@ def test_unknown_arguments_name_the_subcommand(files, args):
     code, _stdout, stderr = _run(args, files)
     assert code == 2
     assert stderr.startswith(f"pedexo {args[0]}: error: unrecognized arguments"), stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["optimize", "--age", "8", "-o", "g.npz"], ".json"),
+        (["simulate", "good.json", "-o", "s.json"], ".npz"),
+        (["urdf", "--age", "8", "-o", "x.json"], ".urdf"),
+        (["export", "good.npz", "-o", "e.csv", "--format", "mat"], ".mat"),
+    ],
+)
+def test_a_suffix_that_contradicts_the_format_names_the_expected_one(files, args, expected):
+    code, _stdout, stderr = _run(args, files)
+    assert code == 2 and f"ending in {expected}" in stderr, stderr
