@@ -18,7 +18,8 @@ import shutil
 import stat
 import tempfile
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
@@ -26,12 +27,15 @@ from typing import IO, Any
 import numpy as np
 
 from .errors import InvalidInputError, PedexoError
+from .interrupts import deferred_interrupts
 
 __all__ = [
     "MANIFEST",
     "NEW_FILE_MODE",
     "StagedFolder",
+    "check_output_folder",
     "check_output_path",
+    "files_as_a_set",
     "jsonable",
     "write_atomic",
     "write_text_atomic",
@@ -70,6 +74,69 @@ def check_output_path(path: str | os.PathLike[str], what: str = "output") -> Pat
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PedexoError(f"cannot write {target}: {parent} is not writable")
     return target
+
+
+def check_output_folder(path: str | os.PathLike[str], what: str = "folder") -> Path:
+    """``path`` as a :class:`~pathlib.Path` if files may be written into it: an existing,
+    writable folder, or a new name whose nearest existing ancestor is a writable folder (it is
+    created when the files are written). Anything else is a one-line error, before the work."""
+    text = os.fspath(path)
+    if not isinstance(text, str) or text.strip() == "":
+        raise InvalidInputError(what, text, "a folder name")
+    target = Path(text)
+    if target.exists():
+        if not target.is_dir():
+            raise PedexoError(f"cannot write into {target}: it is not a directory")
+        if not os.access(target, os.W_OK | os.X_OK):
+            raise PedexoError(f"cannot write into {target}: permission denied")
+        return target
+    ancestor = target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if ancestor.is_symlink() and not ancestor.exists():
+        raise PedexoError(f"cannot write into {target}: {ancestor} is a broken symbolic link")
+    if not ancestor.is_dir():
+        raise PedexoError(f"cannot write into {target}: {ancestor} is not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise PedexoError(f"cannot write into {target}: {ancestor} is not writable")
+    return target
+
+
+@contextmanager
+def files_as_a_set(folder: str | os.PathLike[str]) -> Iterator[Path]:
+    """A temporary folder to write files into; at the end of the block they all move into
+    ``folder`` (created if new, other files in it left alone), or, on an exception (Ctrl-C,
+    SIGTERM), none does and ``folder`` is as it was. The moves run with Ctrl-C and SIGTERM held
+    back, so a set is never split."""
+    target = check_output_folder(folder)
+    new = not target.exists()
+    home = target.parent if new else target
+    try:
+        home.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{target.name or 'files'}.staging-", dir=home))
+    except OSError as error:
+        raise PedexoError(f"cannot write into {target}: {error.strerror or error}") from None
+    try:
+        yield staging
+        names = sorted(p.name for p in staging.iterdir())
+        if not new:
+            for name in names:
+                final = target / name
+                if final.is_symlink() or (final.exists() and not final.is_file()):
+                    raise PedexoError(f"cannot write {final}: it is not a regular file")
+        with deferred_interrupts():
+            try:
+                if new:
+                    os.rename(staging, target)
+                else:
+                    for name in names:
+                        os.replace(staging / name, target / name)
+            except OSError as error:
+                raise PedexoError(
+                    f"cannot write into {target}: {error.strerror or error}"
+                ) from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def _new_file_mode() -> int:

@@ -19,7 +19,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, cast
 
-from ._files import check_output_path, jsonable, write_text_atomic
+from ._files import (
+    check_output_folder,
+    check_output_path,
+    files_as_a_set,
+    jsonable,
+    write_text_atomic,
+)
 from ._lazy import viz
 from ._version import __version__
 from .cli_common import (
@@ -243,9 +249,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Output(args)
     target = _output_path(args.output, text=False, suffix=".npz")
     if args.plots is not None:
-        plots = Path(args.plots)
-        if plots.exists() and not plots.is_dir():
-            raise PedexoError(f"cannot write plots into {plots}: it is not a directory")
+        check_output_folder(args.plots, "--plots")
     options = _sim_options(args)
     SimOptions().replace(**options).validated()  # bad options fail before the work
     gait = Gait.load(args.gait)
@@ -254,9 +258,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if target is not None:
         sim.save(target)
         out.say(f"wrote {target}")
-    if args.plots:
-        for path in viz().save_all_plots(sim, gait, args.plots).values():
-            out.say(f"wrote {path}")
+    if args.plots is not None:
+        with files_as_a_set(args.plots) as staging:  # all the figures or none
+            names = [p.name for p in viz().save_all_plots(sim, gait, staging).values()]
+        for name in names:
+            out.say(f"wrote {Path(args.plots) / name}")
     if not sim.completed:
         print(
             f"pedexo simulate: walk failed at {sim.failure_time:.3f} s: {sim.failure_detail}",

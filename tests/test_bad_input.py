@@ -297,6 +297,13 @@ CASES += [
 CASES += [("usage", a) for a in ([], ["fly"], ["urdf", "--foo"], ["simulate"], ["export", "x"])]
 
 
+CASES += [  # the plots folder is checked with the other outputs, before the walk
+    ("simulate --plots", ["simulate", "good.json", "--duration", "0.3", "--plots", p, *o])
+    for p in ("", "a_file/plots", "a_file")
+    for o in ([], ["-o", "s.npz"])
+]
+
+
 def test_there_are_enough_cases():
     assert len(CASES) >= 100
     assert {args[0] for _, args in CASES if args} >= {
@@ -351,3 +358,25 @@ def test_unknown_arguments_name_the_subcommand(files, args):
 def test_a_suffix_that_contradicts_the_format_names_the_expected_one(files, args, expected):
     code, _stdout, stderr = _run(args, files)
     assert code == 2 and f"ending in {expected}" in stderr, stderr
+
+
+def test_simulate_plots_are_a_complete_set_or_none(files, tmp_path, monkeypatch):
+    """Ctrl-C while the figures are drawn leaves none of them (and no temporary folder)."""
+    import pedexo.cli
+
+    class Viz:
+        def save_all_plots(self, sim, gait, directory):
+            for name in ("reference_gait", "joint_angles"):
+                (Path(directory) / f"{name}.png").write_bytes(b"\x89PNG")
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(pedexo.cli, "viz", Viz)
+    plots = tmp_path / "plots"
+    args = ["simulate", "good.json", "--duration", "0.3", "--no-contact-check"]
+    code, _stdout, stderr = _run([*args, "--plots", str(plots)], files)
+    assert code == 130 and not plots.exists() and list(tmp_path.iterdir()) == [], stderr
+    plots.mkdir()
+    (plots / "joint_angles.png").write_bytes(b"old")
+    code, _stdout, stderr = _run([*args, "--plots", str(plots)], files)
+    assert code == 130 and [p.name for p in plots.iterdir()] == ["joint_angles.png"], stderr
+    assert (plots / "joint_angles.png").read_bytes() == b"old"
