@@ -170,6 +170,8 @@ def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
 def _cmd_urdf(args: argparse.Namespace) -> int:
     out = Output(args)
     target = _output_path(args.output, text=True, suffix=".urdf")
+    if out.json and target in (None, "-"):
+        raise PedexoError("--json needs -o FILE (without it the URDF goes to standard output)")
     child, fit = _child_and_fit(args)
     urdf = build_urdf(
         child,
@@ -186,7 +188,16 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     else:
         write_text_atomic(urdf, target)
         out.say(f"wrote {target}: {child.describe()}; {fit.describe()}")
+        if out.json:
+            _print_written(target, "urdf", child=child.to_dict(), fit=vars(fit))
     return 0
+
+
+def _print_written(path: str | os.PathLike[str], format: str, **details: Any) -> None:
+    """``--json`` of a command that writes a file: the file, its format and size, and
+    ``details``, as one JSON object on stdout."""
+    data = {"path": str(path), "format": format, "bytes": Path(path).stat().st_size, **details}
+    print(json.dumps(jsonable(data), indent=1, allow_nan=False), flush=True)
 
 
 def _cmd_params(args: argparse.Namespace) -> int:
@@ -295,16 +306,18 @@ def _cmd_play(args: argparse.Namespace) -> int:
         check_output_path(args.html, "--html")
     result = _load_result(args.result)
     options = {"ghost": args.ghost, "footprints": not args.no_footprints}
-    if args.html:
+    if args.html is not None:
         path = viz().export_html(result, args.html, **options)
         out.say(f"wrote {path}")
+        if out.json:
+            _print_written(path, "html", source=args.result)
         return 0
     with viz().play(result, **options) as viewer:
-        print(f"open {viewer.url} in a browser; press Ctrl+C to stop the server", file=sys.stderr)
-        with contextlib.suppress(KeyboardInterrupt):
-            while True:
-                time.sleep(1.0)
-    return 0
+        if out.json:
+            print(json.dumps({"url": viewer.url, "source": args.result}), flush=True)
+        out.say(f"open {viewer.url} in a browser; press Ctrl+C to stop the server")
+        while True:  # until Ctrl-C (exit 130) or SIGTERM (143); the server stops on the way out
+            time.sleep(1.0)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -316,6 +329,10 @@ def _cmd_export(args: argparse.Namespace) -> int:
         result, args.output, args.format, steps=args.steps, opensim_model=args.opensim_model
     )
     out.say(f"wrote {path}")
+    if out.json:
+        kind = export_format(args.output, args.format)
+        extra = {"opensim_model": args.opensim_model} if kind == "mot" else {}
+        _print_written(path, kind, source=args.result, steps=args.steps, **extra)
     return 0
 
 
@@ -365,6 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_foot_arguments(p)
     p.add_argument("-o", "--output", help="output file (default or '-': standard output)")
+    p.add_argument(
+        "--json", action="store_true", help="print what was written as JSON (needs -o FILE)"
+    )
     p.set_defaults(run=_cmd_urdf)
 
     p = sub.add_parser(
@@ -453,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead")
     p.add_argument("--ghost", action="store_true", help="overlay the normative reference gait")
     p.add_argument("--no-footprints", action="store_true", help="do not mark the footprints")
+    p.add_argument(
+        "--json", action="store_true", help="print the page written (or the live URL) as JSON"
+    )
     p.set_defaults(run=_cmd_play)
 
     p = sub.add_parser(
@@ -474,6 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="gait2392",
         help="sign convention of knee_angle in the .mot (default gait2392: flexion negative)",
     )
+    p.add_argument("--json", action="store_true", help="print the file written as JSON")
     p.set_defaults(run=_cmd_export)
 
     add_library_command(sub, common)

@@ -199,3 +199,52 @@ def test_normative_of_a_file_that_is_no_gait_is_one_line(tmp_path):
     result = run("normative", str(bad))
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
     assert str(bad) in result.stderr and "Traceback" not in result.stderr
+
+
+def test_urdf_export_and_play_take_json(tmp_path, capsys):
+    """README: every command takes --json; those that write a file print what they wrote."""
+    from .conftest import default_gait
+
+    gait = tmp_path / "g.json"
+    default_gait(8).save(gait)
+    written = {
+        "urdf": ["urdf", "--age", "8", "-o", str(tmp_path / "c.urdf")],
+        "csv": ["export", str(gait), "-o", str(tmp_path / "w.csv"), "--steps", "2"],
+        "html": ["play", str(gait), "--html", str(tmp_path / "p.html")],
+    }
+    for kind, args in written.items():
+        assert main([*args, "--json", "-q"]) == 0
+        data = json.loads(capsys.readouterr().out)
+        target = next(a for a in args if a.endswith(f".{kind}"))
+        assert data["format"] == kind and data["path"] == target
+        assert data["bytes"] == Path(data["path"]).stat().st_size > 0
+    assert main(["urdf", "--age", "8", "--json"]) == 2  # the URDF itself would be on stdout
+
+
+def test_play_live_ctrl_c_exits_130_and_q_is_quiet(tmp_path, capsys, monkeypatch):
+    import contextlib
+
+    import pedexo.cli
+
+    from .conftest import default_gait
+
+    gait = tmp_path / "g.json"
+    default_gait(8).save(gait)
+    stopped = []
+
+    class Viz:
+        @contextlib.contextmanager
+        def play(self, result, **options):
+            yield type("Viewer", (), {"url": "http://127.0.0.1:7000/static/"})()
+            stopped.append(True)
+
+    def interrupt(seconds):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pedexo.cli, "viz", Viz)
+    monkeypatch.setattr(pedexo.cli.time, "sleep", interrupt)
+    assert main(["play", str(gait), "-q"]) == 130
+    captured = capsys.readouterr()
+    assert "open http" not in captured.err and captured.err.strip() == "pedexo play: interrupted"
+    assert main(["play", str(gait), "--json"]) == 130
+    assert json.loads(capsys.readouterr().out)["url"].startswith("http://127.0.0.1")
