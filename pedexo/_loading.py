@@ -16,7 +16,10 @@ import numpy as np
 from .errors import InvalidInputError, PedexoError
 
 __all__ = [
+    "ANGLE_BOUND",
+    "RATE_BOUND",
     "BadFileError",
+    "bounded",
     "check_format",
     "float_array",
     "increasing_times",
@@ -88,6 +91,25 @@ def float_array(value: Any, entry: str, source: str, shape: Sequence[int | None]
         raise BadFileError(source, entry, f"a {expected} array, found shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise BadFileError(source, entry, "finite numbers (found NaN or infinity)")
+    return array
+
+
+ANGLE_BOUND = 4 * math.pi
+"""|q| of a joint or pitch angle in a result file [rad]: no joint turns twice in one step."""
+RATE_BOUND = 1e3
+"""|dq| in a result file [rad/s], far above any walk's (a corrupt entry is caught, not used)."""
+
+
+def bounded(array: np.ndarray, bound: float, entry: str, source: str, unit: str) -> np.ndarray:
+    """``array`` if every element's magnitude is at most ``bound``, else an error naming the
+    first bad element (``q[3][1]``)."""
+    bad = np.argwhere(np.abs(array) > bound)
+    if bad.size:
+        where = "".join(f"[{i}]" for i in bad[0])
+        value = array[tuple(bad[0])]
+        raise BadFileError(
+            source, f"{entry}{where}", f"|value| <= {bound:g} {unit} (found {value:g})"
+        )
     return array
 
 

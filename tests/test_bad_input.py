@@ -46,6 +46,10 @@ def files(tmp_path_factory):
     nan_q[3][1] = float("nan")
     (root / "q_nan.json").write_text(json.dumps({**good, "q": nan_q}))
     write_json("reversed_time.json", {**good, "t": good["t"][::-1]})
+    huge_q = [list(row) for row in good["q"]]
+    huge_q[3][1] = 1e300
+    write_json("q_huge.json", {**good, "q": huge_q})
+    write_json("child_height.json", {**good, "child": {**good["child"], "height": "x"}})
     write_json("urdf_text.json", {**good, "urdf": "not a robot"})
     write_json("urdf_number.json", {**good, "urdf": 42})
     write_json("child_list.json", {**good, "child": [1, 2]})
@@ -75,6 +79,9 @@ def files(tmp_path_factory):
     np.savez(root / "sim_q_shape.npz", **{**data, "q": data["q"][:, :3]})
     np.savez(root / "sim_nan.npz", **{**data, "u": np.full_like(data["u"], np.nan)})
     np.savez(root / "sim_time.npz", **{**data, "t": data["t"][::-1].copy()})
+    huge = data["q"].copy()
+    huge[3, 1] = 1e300
+    np.savez(root / "sim_q_huge.npz", **{**data, "q": huge})
     np.savez(root / "sim_legs.npz", **{**data, "stance_leg": np.full(len(data["t"]), "middle")})
     np.savez(root / "sim_metadata.npz", **{**data, "metadata": np.array("{not json")})
     with zipfile.ZipFile(root / "zip_text.npz", "w") as z:
@@ -216,6 +223,8 @@ GAIT_FILES = [
     "deep.json",
     "empty.json",
     "pickle.pkl",
+    "q_huge.json",
+    "child_height.json",
 ]
 CASES += [("simulate gait", ["simulate", g]) for g in GAIT_FILES]
 CASES += [
@@ -258,6 +267,7 @@ SIM_FILES = [
     "sim_time.npz",
     "sim_legs.npz",
     "sim_metadata.npz",
+    "sim_q_huge.npz",
     "zip_text.npz",
     "nope.npz",
 ]
@@ -380,3 +390,16 @@ def test_simulate_plots_are_a_complete_set_or_none(files, tmp_path, monkeypatch)
     code, _stdout, stderr = _run([*args, "--plots", str(plots)], files)
     assert code == 130 and [p.name for p in plots.iterdir()] == ["joint_angles.png"], stderr
     assert (plots / "joint_angles.png").read_bytes() == b"old"
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["simulate", "q_huge.json"], ["q_huge.json: q[3][1]:", "1e+300"]),
+        (["normative", "child_height.json"], ["child_height.json: child.height:", "a number"]),
+        (["export", "sim_q_huge.npz", "-o", "w.csv"], ["sim_q_huge.npz: q[3][1]:"]),
+    ],
+)
+def test_a_corrupt_entry_is_named_with_its_file(files, args, words):
+    code, _stdout, stderr = _run(args, files)
+    assert code == 2 and all(w in stderr for w in words), stderr

@@ -20,7 +20,10 @@ from scipy.interpolate import CubicHermiteSpline
 from .._files import jsonable, write_text_atomic
 from .._lazy import viz
 from .._loading import (
+    ANGLE_BOUND,
+    RATE_BOUND,
     BadFileError,
+    bounded,
     check_format,
     float_array,
     increasing_times,
@@ -37,6 +40,9 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "Gait"]
 FORMAT = "pedexo-gait"
 FORMAT_VERSION = 1
 _ARRAYS = ("t", "q", "dq", "ddq", "u", "stance_force", "reference")
+_CHILD_NUMBERS = ("height", "mass", "age", "thigh_length", "shank_length", "hip_width")
+"""The child's numbers a gait file records (each a positive number, or null when unknown)."""
+
 _ARRAY_WIDTHS = {"q": 5, "dq": 5, "ddq": 5, "u": 4, "stance_force": 2, "reference": 4}
 
 
@@ -269,6 +275,8 @@ class Gait:
         arrays: dict[str, Any] = {"t": t}
         for name, width in _ARRAY_WIDTHS.items():
             arrays[name] = float_array(require(data, name, source), name, source, (n, width))
+        bounded(arrays["q"], ANGLE_BOUND, "q", source, "rad")
+        bounded(arrays["dq"], RATE_BOUND, "dq", source, "rad/s")
         urdf = require(data, "urdf", source)
         if not isinstance(urdf, str) or "<robot" not in urdf:
             raise BadFileError(source, "urdf", "the URDF text of a pedexo model")
@@ -278,6 +286,10 @@ class Gait:
             if not isinstance(value, dict):
                 raise BadFileError(source, key, "a JSON object")
             dicts[key] = value
+        for key, value in dicts["child"].items():
+            known = key in _CHILD_NUMBERS and value is not None
+            if known and number(value, f"child.{key}", source) <= 0:
+                raise BadFileError(source, f"child.{key}", "a positive number")
         version = data.get("pedexo_version", "")
         gait = cls(
             **arrays,
@@ -299,6 +311,13 @@ class Gait:
             raise BadFileError(source, "urdf", f"a URDF Pinocchio reads ({error})") from None
         if not high > low:
             raise BadFileError(source, "q", "a step whose hip moves forward over the stance foot")
+        falls = np.flatnonzero(np.diff(gait.theta) <= 0)
+        if falls.size:  # the manifold h(s) needs the phase to rise from sample to sample
+            raise BadFileError(
+                source,
+                f"q[{falls[0] + 1}]",
+                "a step whose phase (hip over the stance foot) rises at every sample",
+            )
         return gait
 
     @classmethod

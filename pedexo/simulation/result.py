@@ -14,7 +14,17 @@ import numpy as np
 
 from .._files import jsonable, write_atomic
 from .._lazy import viz
-from .._loading import BadFileError, check_format, float_array, increasing_times, number, require
+from .._loading import (
+    ANGLE_BOUND,
+    RATE_BOUND,
+    BadFileError,
+    bounded,
+    check_format,
+    float_array,
+    increasing_times,
+    number,
+    require,
+)
 from .._version import __version__
 from ..conventions import ACTUATED, COORDINATES, LEGS, UNITS
 from ..dynamics import BipedModel
@@ -257,6 +267,8 @@ class Simulation(SimulationMetrics):
                 else float_array(value, name, source, full)
             )
         increasing_times(arrays["t"], "t", source, strict=False)
+        bounded(arrays["q"], ANGLE_BOUND, "q", source, "rad")
+        bounded(arrays["dq"], RATE_BOUND, "dq", source, "rad/s")
         stance = np.asarray(require(contents, "stance_leg", source))
         if stance.shape != (n,) or not set(stance.tolist()) <= set(LEGS):
             raise BadFileError(source, "stance_leg", f"({n},) of 'left'/'right'")
