@@ -12,6 +12,7 @@ from .cli_options import add_dataclass_flags, options_from, read_options_file
 from .errors import InvalidInputError
 from .gait import SPEEDS, GaitOptions
 from .library import library
+from .library_index import check_children
 
 __all__ = ["add_library_command"]
 
@@ -34,6 +35,8 @@ def _option_sets(args: argparse.Namespace) -> tuple[dict[str, Any], ...]:
 
 def _cmd_library(args: argparse.Namespace) -> int:
     out = Output(args)
+    if args.children is not None:  # a bad child is bad input: refused before any file
+        check_children(args.children, snap_to_hole=args.snap_to_hole)
     result = library(
         args.out,
         ages=tuple(args.ages or ()),

@@ -21,10 +21,12 @@ the speed group, the whole resolved options, the stability settings) and the ped
 case whose record has its key (and, if solved, a gait file with the recorded SHA-256) is reused:
 running :func:`library` again on the folder after an interruption, or with more children,
 computes only what is missing. A solver failure (``failed``) or a bad child (``invalid``) is a
-result and is reused too (``retry_failed=True`` runs them again); an ``error`` (an unexpected
-exception, a worker that died) is not. Every file is written through a temporary file and a
-rename (:mod:`pedexo._files`). A folder that holds other files is refused, and so is a second
-run on a folder in use (a lock).
+result and is reused too (``retry_failed=True`` runs them again; ``pedexo library`` refuses a
+bad child of ``--children`` before any file, :func:`~pedexo.library_index.check_children`); an
+``error`` (an unexpected exception, a worker that died) is not. Every file is written through a
+temporary file and a rename (:mod:`pedexo._files`). A folder that holds other files is
+refused, and so is a second run on a folder in use (a ``.lock``, removed when the run ends). A
+Dask scheduler is reached before the folder is made (an unreachable one: a one-line error).
 
 **Engines** (:mod:`pedexo.library_engines`). ``workers=1``: serial, in this process. By
 default a local process pool (joblib's loky) of ``workers`` processes (default: every CPU of
@@ -58,6 +60,7 @@ engine (:mod:`pedexo.library_engines`).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import hashlib
@@ -82,7 +85,7 @@ from .fitting.config import child_config
 from .gait import SPEEDS, Gait, GaitOptions
 from .gait.schwartz import check_speed
 from .library_chunks import run_chunk, work
-from .library_engines import Engine, engine, optional_module
+from .library_engines import Engine, connect, engine, optional_module
 from .library_index import COLUMNS, NAME, blank_row, plan_cases, plot_library
 
 try:
@@ -230,11 +233,18 @@ class _Folder:
             return
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            # the run that held it may have removed it between our open and flock
+            if os.fstat(self._lock.fileno()).st_ino != os.stat(t / ".lock").st_ino:
+                raise OSError("the lock file was replaced")
         except OSError:
             self._lock.close()
             raise PedexoError(f"{t} is in use by another pedexo library run") from None
 
     def close(self) -> None:
+        """Remove the lock file and release the lock (a finished or interrupted library
+        keeps no ``.lock``)."""
+        with contextlib.suppress(OSError):
+            (self.path / ".lock").unlink()
         self._lock.close()
 
     def cached(self, case: Mapping[str, Any], retry_failed: bool) -> dict[str, Any] | None:
@@ -478,6 +488,26 @@ def library(
         snap_to_hole=opts.snap_to_hole,
         stability=opts.stability,
     )
+    owned = None  # the scheduler is reached before the folder is made
+    if opts.scheduler is not None:
+        if client is not None:
+            raise InvalidInputError("scheduler", opts.scheduler, "not set when client= is given")
+        client = owned = connect(opts.scheduler)
+    try:
+        return _library(opts, cases, out, client, started)
+    finally:
+        if owned is not None:
+            owned.close()
+
+
+def _library(
+    opts: LibraryOptions,
+    cases: list[dict[str, Any]],
+    out: str | os.PathLike[str],
+    client: Any,
+    started: float,
+) -> Library:
+    """:func:`library` once its options, cases and Dask client are known."""
     folder = _Folder(out)
     result = Library(folder=folder.path, rows=[], options=jsonable(dataclasses.asdict(opts)))
     rows: dict[str, dict[str, Any]] = {}
@@ -498,7 +528,7 @@ def library(
         snapshot()  # the marker first: an interrupted library is still a library
         tqdm = optional_module("tqdm").tqdm
         items = work(cases, {c["name"] for c in todo}, folder.gait_text)
-        with engine(opts.workers, opts.scheduler, client, len(items)) as (where, run):
+        with engine(opts.workers, None, client, len(items)) as (where, run):
             result.engine = where if todo else ""
             if todo and not opts.quiet:
                 print(

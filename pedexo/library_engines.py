@@ -11,15 +11,17 @@ function computes never depends on the engine, nor on the order in which items f
 from __future__ import annotations
 
 import contextlib
+import gc
 import importlib
 import os
+import sys
 import types
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
-from .errors import InvalidInputError
+from .errors import InvalidInputError, PedexoError
 
-__all__ = ["Engine", "cpus", "engine", "optional_module"]
+__all__ = ["CONNECT_TIMEOUT", "Engine", "connect", "cpus", "engine", "optional_module"]
 
 Item = TypeVar("Item")
 Out = TypeVar("Out")
@@ -35,6 +37,29 @@ def optional_module(module: str) -> types.ModuleType:
         raise ImportError(
             f"{error}; the gait library needs the 'library' extra: pip install 'pedexo[library]'"
         ) from error
+
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds to reach a Dask scheduler before :func:`connect` gives up [s]."""
+
+
+def connect(address: str) -> Any:
+    """A :class:`dask.distributed.Client` of the scheduler at ``address``, or a one-line
+    :class:`PedexoError` naming it (a bad address, or no scheduler there within
+    :data:`CONNECT_TIMEOUT`), before any file is written."""
+    distributed = optional_module("dask.distributed")
+    try:
+        return distributed.Client(address, set_as_default=False, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError, TypeError) as error:
+        reason = " ".join(str(error).split()) or type(error).__name__
+        message = f"cannot connect to the Dask scheduler {address!r}: {reason}"
+    hook = sys.unraisablehook  # the half-made client complains as it is collected
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
+    raise PedexoError(message)
 
 
 def _serial(
@@ -103,8 +128,7 @@ def engine(
         raise InvalidInputError("scheduler", scheduler, "not set when client= is given")
     owned = None
     if client is None:
-        distributed = optional_module("dask.distributed")
-        client = owned = distributed.Client(scheduler, set_as_default=False)
+        client = owned = connect(cast(str, scheduler))
     try:
         address = getattr(client.scheduler, "address", "")
         yield f"Dask {address}".strip(), lambda f, items, fail: _dask(f, items, fail, client)

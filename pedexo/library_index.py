@@ -43,6 +43,7 @@ __all__ = [
     "STABILITY",
     "blank_row",
     "case_key",
+    "check_children",
     "plan_cases",
     "plot_library",
     "read_children",
@@ -225,6 +226,30 @@ def read_children(
         seen.add(ident)
         rows.append({"id": ident, **values})
     return rows
+
+
+def check_children(
+    children: str | os.PathLike[str] | Sequence[Mapping[str, Any]] | None,
+    *,
+    snap_to_hole: bool = True,
+) -> None:
+    """Refuse the first measured child of ``children`` (see :func:`read_children`) whose
+    values or frame settings are bad, with an error naming the file, the row's id and the
+    value, before any work (the command line's rule; :func:`library` itself records such a
+    child as an ``invalid`` row)."""
+    source = os.fspath(children) if isinstance(children, (str, os.PathLike)) else "children"
+    for row in read_children(children):
+        values = {k: v for k, v in row.items() if k != "id" and not k.endswith("_setting")}
+        try:
+            child = Child(**values)
+            fit_exoskeleton(
+                child,
+                row["hip_width_setting"],
+                row["thigh_length_setting"],
+                snap_to_hole=snap_to_hole,
+            )
+        except PedexoError as error:
+            raise PedexoError(f"{source}: child {row['id']}: {error}") from None
 
 
 def case_key(case: Mapping[str, Any]) -> str:

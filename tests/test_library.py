@@ -317,6 +317,7 @@ def test_an_interrupted_library_is_resumable(tmp_path, children):
         library(out, children=children, client=Interrupt(), figure=False, **FAILING)
     partial = Library.load(out)
     assert not partial.complete and partial.counts == {"pending": 4}
+    assert not (out / ".lock").exists()  # an interrupted library keeps no lock
     assert len(pd.read_csv(out / "index.csv")) == 4
     done = library(out, children=children, workers=1, figure=False, **FAILING)
     assert done.complete and done.computed == 4
@@ -483,11 +484,29 @@ def test_the_command_line(tmp_path, capsys):
     )
     argv = ["library", str(tmp_path / "lib"), "--children", str(tmp_path / "kids.csv")]
     argv += ["--speeds", "Free", "Very Slow", "--option-sets", str(tmp_path / "sets.toml")]
-    assert main([*argv, "--no-figure", "-q", "--json"]) == 1  # every case is invalid
-    out = json.loads(capsys.readouterr().out)
-    assert out["counts"] == {"invalid": 4} and out["options"]["speeds"] == ["Free", "Very Slow"]
+    assert main([*argv, "--no-figure", "-q", "--json"]) == 2  # a bad child is bad input
+    err = capsys.readouterr().err.strip()
+    expected = f"{tmp_path / 'kids.csv'}: child bad: height = 'tall' is invalid: expected a number"
+    assert err == f"pedexo library: error: {expected}", err
+    assert not (tmp_path / "lib").exists()
+    (tmp_path / "kids.csv").write_text("id,height,mass\nheavy,1.3,-5\n")
+    assert main([*argv, "-q"]) == 2 and "mass = -5 kg" in capsys.readouterr().err
     assert main(["library", str(tmp_path / "lib2"), "--speeds", "Jog", "-q"]) == 2
-    argv = ["library", str(tmp_path / "all"), "--children", str(tmp_path / "kids.csv")]
+    argv = ["library", str(tmp_path / "all"), "--ages", "8", "--max-iter", "0", "--workers", "1"]
     assert main([*argv, "--speeds", "all", "--no-figure", "-q", "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["options"]["speeds"] == list(pedexo.SPEEDS)
-    assert not (tmp_path / "lib2").exists()
+    assert not (tmp_path / "lib2").exists() and not (tmp_path / "lib").exists()
+    assert not (tmp_path / "all" / ".lock").exists()  # a finished library keeps no lock
+
+
+def test_an_unreachable_scheduler_is_one_line_before_any_file(tmp_path, capsys, monkeypatch):
+    from pedexo import library_engines
+    from pedexo.cli import main
+
+    monkeypatch.setattr(library_engines, "CONNECT_TIMEOUT", 0.5)
+    for address in ("127.0.0.1:1", "not an address"):
+        args = ["library", str(tmp_path / "lib"), "--ages", "8", "--speeds", "Free"]
+        assert main([*args, "--scheduler", address]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "cannot connect to the Dask scheduler" in err[0], err
+        assert repr(address) in err[0] and not (tmp_path / "lib").exists()
