@@ -248,3 +248,12 @@ def test_play_live_ctrl_c_exits_130_and_q_is_quiet(tmp_path, capsys, monkeypatch
     assert "open http" not in captured.err and captured.err.strip() == "pedexo play: interrupted"
     assert main(["play", str(gait), "--json"]) == 130
     assert json.loads(capsys.readouterr().out)["url"].startswith("http://127.0.0.1")
+
+
+def test_the_actuator_limit_is_named_when_the_gait_cannot_be_met_within_it(capsys):
+    """README: under the contact-valid constraints no gait of the 8-year-old stays within the
+    actuator's 21.1 N m; the failure says the torque limit is the likely cause."""
+    assert main(["optimize", "--age", "8", "--torque-limit", "21.1", "-q"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Infeasible_Problem_Detected" in err[0], err
+    assert "torque limit of 21.1 N m is the likely cause" in err[0]

@@ -211,6 +211,9 @@ class BuiltProblem:
         self.backend = "c"
 
 
+_INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
+"""IPOPT's statuses of a problem with no feasible point (a bound too tight, e.g. the torques')."""
+
 _CACHE: OrderedDict[tuple, BuiltProblem] = OrderedDict()
 _CACHE_LOCK = threading.Lock()
 
@@ -381,10 +384,20 @@ class GaitProblem:
         status = str(stats.get("return_status", "unknown"))
         if not stats.get("success", False) or max_violation > 1e-5:
             details = "; ".join(f"{name} by {amount:.3g}" for name, amount in worst)
+            hint = ""
+            if opts.torque_limit is not None:
+                hint = (
+                    f"; the torque limit of {opts.torque_limit:g} N m is the likely cause: "
+                    "no gait meets the other constraints within it (raise it, or relax the "
+                    "contact margins)"
+                    if status in _INFEASIBLE
+                    else f"; the torque limit of {opts.torque_limit:g} N m may be the cause"
+                )
             raise SolverError(
                 f"gait optimization failed: IPOPT status {status!r} after "
                 f"{stats.get('iter_count', '?')} iterations"
-                + (f"; largest constraint violations: {details}" if details else ""),
+                + (f"; largest constraint violations: {details}" if details else "")
+                + hint,
                 status=status,
                 details=details,
                 stats={"iterations": stats.get("iter_count")},
