@@ -19,7 +19,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, cast
 
-from ._files import check_output_path, jsonable, write_text_atomic
+from ._files import (
+    check_output_folder,
+    check_output_path,
+    files_as_a_set,
+    jsonable,
+    write_text_atomic,
+)
 from ._lazy import viz
 from ._version import __version__
 from .cli_common import (
@@ -44,7 +50,7 @@ from .cli_options import add_dataclass_flags, options_from, read_options_file
 from .comparison import simulation_table
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError, Terminated, raise_terminated
-from .export import FORMATS, OPENSIM_MODELS, export
+from .export import FORMATS, OPENSIM_MODELS, export, export_format
 from .fitting import Child, FrameFit, build_urdf, combined_links, fit_exoskeleton
 from .gait import Gait, GaitOptions, optimize_gait, reference_gait
 from .report import gait_results_table, parameter_tables, stability_table
@@ -124,9 +130,10 @@ def _child_and_fit(args: argparse.Namespace) -> tuple[Child, FrameFit]:
     return child, fit
 
 
-def _output_path(path: str | None, *, text: bool) -> str | None:
+def _output_path(path: str | None, *, text: bool, suffix: str) -> str | None:
     """The ``-o`` target checked before any work: ``None`` (none), ``"-"`` (stdout, text
-    outputs only) or a writable regular file or new path."""
+    outputs only) or a writable regular file or new path whose name ends in ``suffix`` (the
+    format written: a gait is JSON, a simulation NPZ)."""
     if path is None:
         return None
     if path == "-":
@@ -134,7 +141,14 @@ def _output_path(path: str | None, *, text: bool) -> str | None:
             raise InvalidInputError("-o", "-", "a file name (this output is binary)")
         return path
     check_output_path(path, "-o")
+    _check_suffix(path, suffix, "-o")
     return path
+
+
+def _check_suffix(path: str, suffix: str, what: str) -> None:
+    """Refuse a file name whose suffix contradicts the format written (``g.npz`` for JSON)."""
+    if Path(path).suffix.lower() != suffix:
+        raise InvalidInputError(what, path, f"a file name ending in {suffix} (the format written)")
 
 
 def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
@@ -155,7 +169,9 @@ def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
 # -- the commands ------------------------------------------------------------------------------
 def _cmd_urdf(args: argparse.Namespace) -> int:
     out = Output(args)
-    target = _output_path(args.output, text=True)
+    target = _output_path(args.output, text=True, suffix=".urdf")
+    if out.json and target in (None, "-"):
+        raise PedexoError("--json needs -o FILE (without it the URDF goes to standard output)")
     child, fit = _child_and_fit(args)
     urdf = build_urdf(
         child,
@@ -172,7 +188,16 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     else:
         write_text_atomic(urdf, target)
         out.say(f"wrote {target}: {child.describe()}; {fit.describe()}")
+        if out.json:
+            _print_written(target, "urdf", child=child.to_dict(), fit=vars(fit))
     return 0
+
+
+def _print_written(path: str | os.PathLike[str], format: str, **details: Any) -> None:
+    """``--json`` of a command that writes a file: the file, its format and size, and
+    ``details``, as one JSON object on stdout."""
+    data = {"path": str(path), "format": format, "bytes": Path(path).stat().st_size, **details}
+    print(json.dumps(jsonable(data), indent=1, allow_nan=False), flush=True)
 
 
 def _cmd_params(args: argparse.Namespace) -> int:
@@ -186,7 +211,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     out = Output(args)
-    target = _output_path(args.output, text=True)
+    target = _output_path(args.output, text=True, suffix=".json")
     check_normative_outputs(args)
     file_values = read_options_file(args.options, "gait") if args.options else {}
     options = options_from(args, GaitOptions, file_values)
@@ -233,11 +258,9 @@ def _sim_options(args: argparse.Namespace, skip: tuple[str, ...] = ()) -> dict[s
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Output(args)
-    target = _output_path(args.output, text=False)
+    target = _output_path(args.output, text=False, suffix=".npz")
     if args.plots is not None:
-        plots = Path(args.plots)
-        if plots.exists() and not plots.is_dir():
-            raise PedexoError(f"cannot write plots into {plots}: it is not a directory")
+        check_output_folder(args.plots, "--plots")
     options = _sim_options(args)
     SimOptions().replace(**options).validated()  # bad options fail before the work
     gait = Gait.load(args.gait)
@@ -246,9 +269,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if target is not None:
         sim.save(target)
         out.say(f"wrote {target}")
-    if args.plots:
-        for path in viz().save_all_plots(sim, gait, args.plots).values():
-            out.say(f"wrote {path}")
+    if args.plots is not None:
+        with files_as_a_set(args.plots) as staging:  # all the figures or none
+            names = [p.name for p in viz().save_all_plots(sim, gait, staging).values()]
+        for name in names:
+            out.say(f"wrote {Path(args.plots) / name}")
     if not sim.completed:
         print(
             f"pedexo simulate: walk failed at {sim.failure_time:.3f} s: {sim.failure_detail}",
@@ -281,26 +306,33 @@ def _cmd_play(args: argparse.Namespace) -> int:
         check_output_path(args.html, "--html")
     result = _load_result(args.result)
     options = {"ghost": args.ghost, "footprints": not args.no_footprints}
-    if args.html:
+    if args.html is not None:
         path = viz().export_html(result, args.html, **options)
         out.say(f"wrote {path}")
+        if out.json:
+            _print_written(path, "html", source=args.result)
         return 0
     with viz().play(result, **options) as viewer:
-        print(f"open {viewer.url} in a browser; press Ctrl+C to stop the server", file=sys.stderr)
-        with contextlib.suppress(KeyboardInterrupt):
-            while True:
-                time.sleep(1.0)
-    return 0
+        if out.json:
+            print(json.dumps({"url": viewer.url, "source": args.result}), flush=True)
+        out.say(f"open {viewer.url} in a browser; press Ctrl+C to stop the server")
+        while True:  # until Ctrl-C (exit 130) or SIGTERM (143); the server stops on the way out
+            time.sleep(1.0)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
     out = Output(args)
     check_output_path(args.output, "-o")
+    export_format(args.output, args.format)  # an unknown or contradicting suffix: before the work
     result = _load_result(args.result)
     path = export(
         result, args.output, args.format, steps=args.steps, opensim_model=args.opensim_model
     )
     out.say(f"wrote {path}")
+    if out.json:
+        kind = export_format(args.output, args.format)
+        extra = {"opensim_model": args.opensim_model} if kind == "mot" else {}
+        _print_written(path, kind, source=args.result, steps=args.steps, **extra)
     return 0
 
 
@@ -350,6 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_foot_arguments(p)
     p.add_argument("-o", "--output", help="output file (default or '-': standard output)")
+    p.add_argument(
+        "--json", action="store_true", help="print what was written as JSON (needs -o FILE)"
+    )
     p.set_defaults(run=_cmd_urdf)
 
     p = sub.add_parser(
@@ -438,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead")
     p.add_argument("--ghost", action="store_true", help="overlay the normative reference gait")
     p.add_argument("--no-footprints", action="store_true", help="do not mark the footprints")
+    p.add_argument(
+        "--json", action="store_true", help="print the page written (or the live URL) as JSON"
+    )
     p.set_defaults(run=_cmd_play)
 
     p = sub.add_parser(
@@ -459,6 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="gait2392",
         help="sign convention of knee_angle in the .mot (default gait2392: flexion negative)",
     )
+    p.add_argument("--json", action="store_true", help="print the file written as JSON")
     p.set_defaults(run=_cmd_export)
 
     add_library_command(sub, common)
