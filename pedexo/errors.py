@@ -6,6 +6,7 @@ import math
 
 __all__ = [
     "InvalidInputError",
+    "NumberText",
     "OutOfRangeError",
     "PedexoError",
     "SolverError",
@@ -40,7 +41,8 @@ class OutOfRangeError(PedexoError, ValueError):
     Attributes:
         name: the dimension or parameter (e.g. ``"hip width"``).
         value: the offending value, in ``unit``.
-        low, high: the allowed closed range, in ``unit`` (either may be ``None``: unbounded).
+        low, high: the allowed range, in ``unit`` (either may be ``None``: unbounded); closed,
+            or open at ``low`` with ``low_open`` (a value that must be positive).
         unit: unit of value and range as printed (e.g. ``"m"``).
     """
 
@@ -52,22 +54,25 @@ class OutOfRangeError(PedexoError, ValueError):
         high: float | None,
         unit: str = "",
         context: str = "",
+        *,
+        low_open: bool = False,
     ) -> None:
         self.name = name
         self.value = value
         self.low = low
         self.high = high
         self.unit = unit
+        self.low_open = low_open
         u = f" {unit}" if unit else ""
         if low is not None and high is not None:
-            allowed = f"[{low:g}, {high:g}]{u}"
+            allowed = f"{'(' if low_open else '['}{low:g}, {high:g}]{u}"
         elif low is not None:
-            allowed = f">= {low:g}{u}"
+            allowed = f"{'>' if low_open else '>='} {low:g}{u}"
         else:
             allowed = f"<= {high:g}{u}"
         where = f" ({context})" if context else ""
         try:
-            shown = f"{value:g}"
+            shown = _short(value) if isinstance(value, NumberText) else f"{value:g}"
         except (OverflowError, TypeError, ValueError):  # a huge integer, or not a number
             shown = _short(value)
         super().__init__(f"{name} = {shown}{u} is outside the allowed range {allowed}{where}")
@@ -82,8 +87,10 @@ class OutOfRangeError(PedexoError, ValueError):
         context: str = "",
         *,
         tolerance: float = 1e-9,
+        low_open: bool = False,
     ) -> float:
-        """Return ``value`` if ``low <= value <= high`` (within ``tolerance``), else raise.
+        """Return ``value`` if ``low <= value <= high`` (within ``tolerance``; with
+        ``low_open``: ``low < value``, exactly), else raise.
 
         A value that is not an int or a float is converted first (:func:`as_float`; a word or
         a bool is an :class:`InvalidInputError`), so NaN and ±inf reach the range test.
@@ -92,10 +99,11 @@ class OutOfRangeError(PedexoError, ValueError):
             value = as_float(name, value, finite=False)
         if (
             value != value
-            or (low is not None and value < low - tolerance)
+            or (low is not None and not low_open and value < low - tolerance)
+            or (low is not None and low_open and not value > low)
             or (high is not None and value > high + tolerance)
         ):
-            raise OutOfRangeError(name, value, low, high, unit, context)
+            raise OutOfRangeError(name, value, low, high, unit, context, low_open=low_open)
         return value
 
 
@@ -105,13 +113,32 @@ def as_float(name: str, value: object, *, finite: bool = True) -> float:
     NaN and ±inf pass, for a range check to name them)."""
     if isinstance(value, bool):
         raise InvalidInputError(name, value, "a number")
-    try:
-        number = float(value)  # type: ignore[arg-type]
+    try:  # a NumberText stays one, for the message to echo its text
+        number = value if isinstance(value, NumberText) else float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
         raise InvalidInputError(name, value, "a number") from None
     if finite and not math.isfinite(number):
         raise InvalidInputError(name, value, "a finite number")
     return number
+
+
+class NumberText(float):
+    """A number that is not finite, with the text it was read from (``"1e999"`` is inf to
+    Python), so that an error echoes what the user typed; the command line's number parsers
+    make one for a value that is not finite, and every other number stays a plain float."""
+
+    text: str
+
+    def __new__(cls, text: str) -> NumberText:
+        self = super().__new__(cls, text)
+        self.text = text.strip()
+        return self
+
+    def __repr__(self) -> str:
+        return self.text
+
+    def __reduce__(self) -> tuple[type, tuple[str]]:
+        return (NumberText, (self.text,))
 
 
 def _short(value: object, limit: int = 60) -> str:

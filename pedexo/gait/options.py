@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -111,46 +112,111 @@ class GaitOptions:
     verbose: bool = False
 
     def validated(self) -> GaitOptions:
-        """Self, or an error naming the first bad option."""
+        """Self, or an error naming the first bad option (every number finite, every bound
+        pair ordered, physical bounds positive, flags true or false)."""
         if self.method not in METHODS:
             raise InvalidInputError("method", self.method, f"one of {METHODS}")
         if self.mesh not in ("cosine", "uniform"):
             raise InvalidInputError("mesh", self.mesh, "'cosine' or 'uniform'")
-        OutOfRangeError.check("degree", self.degree, 1, 9, "")
-        if isinstance(self.nodes, bool) or not isinstance(self.nodes, (int, np.integer)):
-            raise InvalidInputError("nodes", self.nodes, "an integer")
-        OutOfRangeError.check("nodes", self.nodes, 4, 400, "")
-        if len(self.weights) != 4 or min(self.weights) <= 0:
-            raise InvalidInputError("weights", self.weights, "4 positive numbers")
-        OutOfRangeError.check("friction", self.friction, 0.0, 2.0, "")
-        if self.design_friction is not None:
-            OutOfRangeError.check("design_friction", self.design_friction, 0.0, self.friction, "")
-        OutOfRangeError.check(
-            "min_normal_force_fraction", self.min_normal_force_fraction, 0.0, 2.0, ""
-        )
-        if self.max_normal_force_fraction is not None:
-            OutOfRangeError.check(
-                "max_normal_force_fraction",
-                self.max_normal_force_fraction,
-                self.min_normal_force_fraction,
-                10.0,
-                "",
+        for name in ("bound_step_period", "linear_controls", "verbose"):
+            _check_bool(name, getattr(self, name))
+        _check_integer("degree", self.degree, 1, 9)
+        _check_integer("nodes", self.nodes, 4, 400)
+        _check_numbers("weights", self.weights, 4, 0.0, 1e6, "")
+        self._check_friction()
+        self._check_normal_force_fractions()
+        if self.max_touchdown_velocity is not None:
+            _check_numbers(
+                "max_touchdown_velocity", self.max_touchdown_velocity, 2, 0.0, 10.0, "m/s"
             )
-        touchdown = self.max_touchdown_velocity
-        if touchdown is not None and (len(touchdown) != 2 or not min(touchdown) > 0):
-            raise InvalidInputError("max_touchdown_velocity", touchdown, "2 positive speeds [m/s]")
         if self.min_liftoff_margin is not None:
             OutOfRangeError.check("min_liftoff_margin", self.min_liftoff_margin, 0.0, 100.0, "m/s2")
         OutOfRangeError.check("clearance", self.clearance, 0.0, 0.2, "m")
         OutOfRangeError.check("n_sd", self.n_sd, 0.0, 6.0, "")
         if self.torque_limit is not None:
-            OutOfRangeError.check("torque_limit", self.torque_limit, 0.0, None, "N m")
+            OutOfRangeError.check("torque_limit", self.torque_limit, 0.0, 1e4, "N m", low_open=True)
         OutOfRangeError.check("torque_regularization", self.torque_regularization, 0.0, 1.0, "")
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, (int, np.integer)):
-            raise InvalidInputError("max_iter", self.max_iter, "an integer")
-        OutOfRangeError.check("max_iter", self.max_iter, 0, 100000, "")
+        OutOfRangeError.check("min_normal_force", self.min_normal_force, 0.0, 1e4, "N")
+        OutOfRangeError.check(
+            "min_phase_rate", self.min_phase_rate, 0.0, 10.0, "m/s", low_open=True
+        )
+        OutOfRangeError.check("min_liftoff_velocity", self.min_liftoff_velocity, 0.0, 5.0, "m/s")
+        _check_numbers("torso_pitch", self.torso_pitch, 2, -_HALF_PI, _HALF_PI, "rad", open_=False)
+        low, high = self.torso_pitch
+        if not low < high:
+            raise OutOfRangeError(
+                "torso_pitch upper bound",
+                high,
+                low,
+                _HALF_PI,
+                "rad",
+                f"above the lower bound {low:g} rad",
+                low_open=True,
+            )
+        OutOfRangeError.check(
+            "max_velocity", self.max_velocity, 0.0, 1000.0, "rad/s", low_open=True
+        )
+        _check_integer("max_iter", self.max_iter, 1, 100000)
         OutOfRangeError.check("tol", self.tol, 1e-14, 1.0, "", tolerance=0.0)
         return self
+
+    def _check_friction(self) -> None:
+        """The ground's μ, and the NLP's μ_d at most μ (the one changed from its default is
+        named when they disagree)."""
+        OutOfRangeError.check("friction", self.friction, 0.0, 2.0, "", low_open=True)
+        design = self.design_friction
+        if design is None:
+            return
+        OutOfRangeError.check("design_friction", design, 0.0, 2.0, "", low_open=True)
+        if design > self.friction:
+            if design == _DEFAULTS["design_friction"] and self.friction != _DEFAULTS["friction"]:
+                raise OutOfRangeError(
+                    "friction",
+                    self.friction,
+                    design,
+                    2.0,
+                    "",
+                    f"at least design_friction = {design:g}",
+                )
+            raise OutOfRangeError(
+                "design_friction",
+                design,
+                0.0,
+                self.friction,
+                "",
+                f"at most friction = {self.friction:g}",
+                low_open=True,
+            )
+
+    def _check_normal_force_fractions(self) -> None:
+        """Both fractions in range and ordered (the one changed from its default is named
+        when they are not)."""
+        low, high = self.min_normal_force_fraction, self.max_normal_force_fraction
+        OutOfRangeError.check("min_normal_force_fraction", low, 0.0, 2.0, "")
+        if high is None:
+            return
+        OutOfRangeError.check("max_normal_force_fraction", high, 0.0, 10.0, "")
+        if low > high:
+            if (
+                high == _DEFAULTS["max_normal_force_fraction"]
+                and low != _DEFAULTS["min_normal_force_fraction"]
+            ):
+                raise OutOfRangeError(
+                    "min_normal_force_fraction",
+                    low,
+                    0.0,
+                    high,
+                    "",
+                    f"at most max_normal_force_fraction = {high:g}",
+                )
+            raise OutOfRangeError(
+                "max_normal_force_fraction",
+                high,
+                low,
+                10.0,
+                "",
+                f"at least min_normal_force_fraction = {low:g}",
+            )
 
     @classmethod
     def paper(cls, **overrides: Any) -> GaitOptions:
@@ -182,3 +248,29 @@ class GaitOptions:
         if unknown:
             raise InvalidInputError("option", sorted(unknown)[0], "a field of GaitOptions")
         return cls(**overrides).validated()
+
+
+_DEFAULTS: dict[str, Any] = {f.name: f.default for f in dataclasses.fields(GaitOptions)}
+_HALF_PI = 0.5 * math.pi
+
+
+def _check_bool(name: str, value: object) -> None:
+    """A flag is True or False (an options file's ``"no"`` is a word, not false)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(name, value, "true or false")
+
+
+def _check_integer(name: str, value: object, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidInputError(name, value, f"an integer in [{low}, {high}]")
+    OutOfRangeError.check(name, value, low, high, "")
+
+
+def _check_numbers(
+    name: str, values: object, size: int, low: float, high: float, unit: str, *, open_: bool = True
+) -> None:
+    """``size`` numbers, each in ``(low, high]`` (``open_``) or ``[low, high]``."""
+    if not isinstance(values, (tuple, list, np.ndarray)) or len(values) != size:
+        raise InvalidInputError(name, values, f"{size} numbers")
+    for i, value in enumerate(values):
+        OutOfRangeError.check(f"{name}[{i}]", value, low, high, unit, low_open=open_)
