@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..conventions import DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError, as_float
@@ -138,16 +141,37 @@ class SimOptions:
         if grace is None:
             grace = 1.0 / rate if rate is not None else 0.0
         OutOfRangeError.check("contact_grace", grace, 0.0, 10.0, "s")
+        for name in ("saturate", "friction", "reflected_inertia", "check_stance_force", "compiled"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise InvalidInputError(name, getattr(self, name), "true or false")
         push = self.push
         if push is not None:
-            if len(push) != 2:
+            if not isinstance(push, (tuple, list)) or len(push) != 2:
                 raise InvalidInputError("push", push, "(time [s], impulse [N s])")
-            push = (as_float("push time", push[0]), as_float("push impulse", push[1]))
+            push = (
+                float(OutOfRangeError.check("push time", push[0], 0.0, duration, "s", "the run")),
+                float(OutOfRangeError.check("push impulse", push[1], -1000.0, 1000.0, "N s")),
+            )
+        OutOfRangeError.check("fall_pitch", self.fall_pitch, 0.0, math.pi, "rad", low_open=True)
+        OutOfRangeError.check("fall_height", self.fall_height, 0.0, 1.0, "")
+        OutOfRangeError.check("scuff_tolerance", self.scuff_tolerance, 0.0, 1.0, "m")
+        OutOfRangeError.check("min_phase_rate", self.min_phase_rate, -10.0, 10.0, "m/s")
         if self.integrator != "dopri5" and self.integrator not in SOLVE_IVP_METHODS:
             raise InvalidInputError(
                 "integrator", self.integrator, f"'dopri5' or one of {sorted(SOLVE_IVP_METHODS)}"
             )
+        # a zero step never ends the run (a microsecond takes minutes per simulated second)
+        OutOfRangeError.check("rtol", self.rtol, 0.0, 1.0, "", low_open=True)
+        OutOfRangeError.check("atol", self.atol, 0.0, 1.0, "", low_open=True)
+        # at most the duration; the default's 10 ms always passes (a step past the end is cut)
+        longest = max(duration, _DEFAULT_MAX_STEP)
+        where = "at most the duration" if longest == duration else ""
+        OutOfRangeError.check("max_step", self.max_step, 1e-6, longest, "s", where, tolerance=0.0)
         if self.max_steps is not None:
+            if isinstance(self.max_steps, bool) or not isinstance(
+                self.max_steps, (int, np.integer)
+            ):
+                raise InvalidInputError("max_steps", self.max_steps, "an integer >= 1")
             OutOfRangeError.check("max_steps", self.max_steps, 1, None, "")
         if self.engine not in ENGINES:
             raise InvalidInputError("engine", self.engine, f"one of {ENGINES}")
@@ -189,3 +213,6 @@ class SimOptions:
         out = dataclasses.asdict(self)
         out["push"] = list(self.push) if self.push is not None else None
         return out
+
+
+_DEFAULT_MAX_STEP: float = SimOptions.max_step
