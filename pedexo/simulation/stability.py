@@ -222,7 +222,8 @@ def poincare_analysis(
             lifts off is no walking cycle, and the map fails there (``check_stance_force=False``
             is the paper's setting, which does not look; the cycle's margins are reported in
             ``contact`` either way). A discrete controller or a push is not allowed (the map
-            would depend on the controller clock or on time).
+            would depend on the controller clock or on time), nor ``engine="mujoco"`` (the map
+            is the rigid hybrid model's).
 
     Raises:
         SolverError: the map fails (fall, no impact) or Newton does not converge.
@@ -233,6 +234,11 @@ def poincare_analysis(
                 name, sim_options[name], "not set: the return map is autonomous and starts on S"
             )
         sim_options.pop(name, None)
+    engine = sim_options.pop("engine", "pedexo")
+    if engine != "pedexo":
+        raise InvalidInputError(
+            "engine", engine, "'pedexo': the Poincaré analysis runs on the rigid hybrid model"
+        )
     max_time = 3.0 * gait.step_period
     options = SimOptions(duration=max_time, rtol=rtol, atol=atol).replace(**sim_options)
     options = options.validated()

@@ -227,6 +227,14 @@ def test_poincare_rejects_time_dependent_options():
         poincare_analysis(gait.model, gait, sensitivity_step=0.0)
 
 
+def test_poincare_refuses_another_engine_and_bad_tolerances():
+    gait = _gait8()  # each is refused before any step is integrated
+    with pytest.raises(InvalidInputError, match=r"engine = 'mujoco'.*rigid hybrid model"):
+        poincare_analysis(gait.model, gait, engine="mujoco")
+    with pytest.raises(OutOfRangeError, match=r"atol = -1 is outside the allowed range \(0, 1\]"):
+        poincare_analysis(gait.model, gait, atol=-1.0)
+
+
 # -- exact sensitivities against finite differences ----------------------------------------
 def _hybrid_map(mode: str, result, rtol: float):
     """P(z) by the hybrid loop itself, in the result's chart (re-implemented here: E_v = 0
