@@ -29,7 +29,6 @@ from .cli_common import (
     EXIT_USER_ERROR,
     Output,
     Parser,
-    number,
     with_json,
     with_options_file,
 )
@@ -40,7 +39,7 @@ from .cli_normative import (
     check_normative_outputs,
     write_normative,
 )
-from .cli_options import add_dataclass_flags, options_from, read_options_file
+from .cli_options import add_dataclass_flags, number, options_from, read_options_file
 from .comparison import simulation_table
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError, Terminated, raise_terminated

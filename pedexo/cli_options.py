@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import re
 import sys
 import typing
@@ -19,14 +20,14 @@ from typing import Any
 
 import yaml
 
-from .errors import InvalidInputError, PedexoError
+from .errors import InvalidInputError, NumberText, PedexoError
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["add_dataclass_flags", "field_help", "options_from", "read_options_file"]
+__all__ = ["add_dataclass_flags", "field_help", "number", "options_from", "read_options_file"]
 
 
 def field_help(cls: type) -> dict[str, str]:
@@ -51,11 +52,14 @@ def field_help(cls: type) -> dict[str, str]:
     return {k: " ".join(v.split()).replace("%", "%%") for k, v in out.items()}
 
 
-def _number(text: str) -> float:
+def number(text: str) -> float:
+    """A flag's number; one that is not finite (``nan``, ``1e999``) keeps its text
+    (:class:`~pedexo.errors.NumberText`), for the range check to echo it."""
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid number: {text!r}") from None
+    return value if math.isfinite(value) else NumberText(text)
 
 
 def _integer(text: str) -> int:
@@ -66,7 +70,7 @@ def _integer(text: str) -> int:
 
 
 def _optional_number(text: str) -> float | None:
-    return None if text.lower() in ("none", "off") else _number(text)
+    return None if text.lower() in ("none", "off") else number(text)
 
 
 def add_dataclass_flags(
@@ -89,7 +93,7 @@ def add_dataclass_flags(
             group.add_argument(flag, action=argparse.BooleanOptionalAction, **common)
         elif isinstance(default, tuple) or "tuple" in hint:
             size = len(default) if isinstance(default, tuple) else 2
-            group.add_argument(flag, type=_number, nargs=size, metavar="X", **common)
+            group.add_argument(flag, type=number, nargs=size, metavar="X", **common)
         elif isinstance(default, int) and not isinstance(default, bool):
             group.add_argument(flag, type=_integer, metavar="N", **common)
         elif "float" in hint and ("None" in hint or "bool" in hint):
@@ -97,7 +101,7 @@ def add_dataclass_flags(
         elif "int" in hint and "None" in hint:
             group.add_argument(flag, type=_integer, metavar="N", **common)
         elif "float" in hint:
-            group.add_argument(flag, type=_number, metavar="X", **common)
+            group.add_argument(flag, type=number, metavar="X", **common)
         else:
             group.add_argument(flag, metavar="TEXT", **common)
 

@@ -90,6 +90,11 @@ def files(tmp_path_factory):
     (root / "sim_opts_bad.yaml").write_text("duration: [1, 2\n")
     (root / "sim_opts_unknown.yaml").write_text("speed: 3\n")
     (root / "sim_opts_range.toml").write_text("[simulation]\nduration = -5\n")
+    (root / "opts_pitch.toml").write_text("torso_pitch = [0.3, -0.3]\n")
+    (root / "opts_word_bool.yaml").write_text('linear_controls: "no"\n')
+    (root / "opts_word_bool.toml").write_text('[gait]\nbound_step_period = "false"\n')
+    (root / "sim_opts_word_bool.yaml").write_text('saturate: "no"\n')
+    (root / "sim_opts_engine.toml").write_text('[simulation]\nengine = "mujoco"\n')
 
     os.symlink(root / "good.json", root / "link.json")
     os.mkfifo(root / "fifo")
@@ -148,6 +153,8 @@ CHILD = [
     ["--thigh-length", HUGE],
     ["--age", "8", "--child-thigh-length", "-0.3"],
     ["--age", "8", "--child-hip-width", "0.4"],
+    ["--age", "1e999"],
+    ["--age", "8", "--child-thigh-length", "nan"],
 ]
 
 OUTPUTS = ["folder.json", "", "/proc/pedexo/x", "link.json", "fifo", "missing_dir/x", "/dev/null"]
@@ -193,6 +200,23 @@ CASES += [
         ["--options", "opts_range.yaml"],
         ["--options", "opts.txt"],
         ["--options", "opts_latin1.toml"],
+        ["--options", "opts_pitch.toml"],
+        ["--options", "opts_word_bool.yaml"],
+        ["--options", "opts_word_bool.toml"],
+        ["--max-velocity", "-1"],
+        ["--max-velocity", "nan"],
+        ["--max-velocity", "0"],
+        ["--torso-pitch", "0.35", "-0.35"],
+        ["--torso-pitch", "nan", "0.3"],
+        ["--min-normal-force", "nan"],
+        ["--min-liftoff-velocity", "nan"],
+        ["--min-phase-rate", "nan"],
+        ["--weights", "1", "1", "1", "nan"],
+        ["--weights", "1", "1", "1", "inf"],
+        ["--max-iter", "0"],
+        ["--friction", "0"],
+        ["--min-normal-force-fraction", "2"],
+        ["--max-touchdown-velocity", "0.8", "nan"],
         *(["-o", o] for o in OUTPUTS),
     )
 ]
@@ -235,6 +259,17 @@ CASES += [
         ["--options", "sim_opts_bad.yaml"],
         ["--options", "sim_opts_unknown.yaml"],
         ["--options", "sim_opts_range.toml"],
+        ["--options", "sim_opts_word_bool.yaml"],
+        ["--max-step", "0"],
+        ["--max-step", "-0.01", "-o", "good.npz"],  # an existing output stays as it was
+        ["--atol", "-1", "-o", "good.npz"],
+        ["--rtol", "nan"],
+        ["--rtol", "0"],
+        ["--push", "-1", "5"],
+        ["--push", "9", "5"],
+        ["--fall-pitch", "0"],
+        ["--scuff-tolerance", "-1"],
+        ["--fall-height", "inf"],
         ["--plots", "a_file"],
         ["-o", "-"],
         *(["-o", o] for o in OUTPUTS),
@@ -243,7 +278,15 @@ CASES += [
 CASES += [("stability", ["stability", g]) for g in GAIT_FILES[:6]]
 CASES += [
     ("stability", ["stability", "good.json", *a])
-    for a in (["--controller", "xyz"], ["--ground-friction", "nan"], ["--duration", "3"])
+    for a in (
+        ["--controller", "xyz"],
+        ["--ground-friction", "nan"],
+        ["--duration", "3"],
+        ["--engine", "mujoco"],
+        ["--options", "sim_opts_engine.toml"],
+        ["--atol", "-1"],
+        ["--max-step", "0"],
+    )
 ]
 SIM_FILES = [
     "truncated.npz",
@@ -315,3 +358,42 @@ def test_bad_input_is_one_line_and_exit_2(files, args):
     assert "Traceback" not in stderr and "allow_pickle" not in stderr
     assert len(lines[0]) < 400, lines[0]
     assert _snapshot(files) == before
+
+
+@pytest.mark.parametrize(
+    ("args", "named", "not_named"),
+    [
+        (["optimize", "--friction", "0"], "friction = 0 is outside the allowed range (0, 2]", ""),
+        (["optimize", "--friction", "0"], "friction = 0", "design_friction"),
+        (
+            ["optimize", "--min-normal-force-fraction", "2"],
+            "min_normal_force_fraction = 2 is outside the allowed range [0, 1.5]",
+            "max_normal_force_fraction = 1.5 is",
+        ),
+        (["optimize", "--max-velocity", "0"], "max_velocity = 0 rad/s", ""),
+        (["optimize", "--torso-pitch", "0.35", "-0.35"], "torso_pitch upper bound = -0.35", ""),
+        (
+            ["optimize", "--max-iter", "0"],
+            "max_iter = 0 is outside the allowed range [1, 100000]",
+            "",
+        ),
+        (["optimize", "--options", "opts_word_bool.yaml"], "expected true or false", ""),
+        (["params", "--age", "8", "--child-thigh-length", "0.1"], "child's thigh length = 0.1", ""),
+        (["params", "--age", "8", "--child-hip-width", "0.4"], "child's hip width = 0.4", ""),
+        (["params", "--age", "nan"], "age = nan yr is outside the allowed range [6, 11] yr", ""),
+        (
+            ["params", "--age", "1e999"],
+            "age = 1e999 yr is outside the allowed range [6, 11]",
+            "inf",
+        ),
+        (["simulate", "good.json", "--max-step", "0"], "max_step = 0 s is outside", ""),
+        (["simulate", "good.json", "--push", "-1", "5"], "push time = -1 s", ""),
+        (["stability", "good.json", "--engine", "mujoco"], "rigid hybrid model", ""),
+    ],
+)
+def test_the_message_names_the_option_given(files, args, named, not_named):
+    code, _stdout, stderr = _run(args, files)
+    assert code == 2, stderr
+    assert named in stderr, stderr
+    if not_named:
+        assert not_named not in stderr, stderr

@@ -57,12 +57,12 @@ class Child:
         cfg = child_config()
         limits = cfg["measured_limits"]
         set_ = object.__setattr__
-        set_(self, "height", as_float("height", self.height))
-        set_(self, "mass", as_float("mass", self.mass))
+        set_(self, "height", as_float("height", self.height, finite=False))
+        set_(self, "mass", as_float("mass", self.mass, finite=False))
         OutOfRangeError.check("height", self.height, *cast(_Range, limits["height"]), "m")
         OutOfRangeError.check("mass", self.mass, *cast(_Range, limits["mass"]), "kg")
         if self.age is not None:
-            set_(self, "age", as_float("age", self.age))
+            set_(self, "age", as_float("age", self.age, finite=False))
             OutOfRangeError.check("age", self.age, *cast(_Range, cfg["age_range"]), "yr")
         fractions = cfg["segments"]
         estimates = {
@@ -76,10 +76,11 @@ class Child:
             if value is None:
                 set_(self, name, estimate)
                 continue
-            value = as_float(name.replace("_", " "), value)
+            what = "child's " + name.replace("_", " ")  # not the frame's setting of that name
+            value = as_float(what, value, finite=False)
             # A measurement may differ from the proportional estimate, not be absurd.
             OutOfRangeError.check(
-                name.replace("_", " "),
+                what,
                 value,
                 0.5 * estimate,
                 1.5 * estimate,
@@ -93,7 +94,7 @@ class Child:
     @classmethod
     def from_age(cls, age: float) -> Child:
         """The average child of ``age`` [yr] in 6-11: Table 1 means, linear in age between rows."""
-        age = as_float("age", age)
+        age = as_float("age", age, finite=False)  # NaN and ±inf: the range check names them
         OutOfRangeError.check("age", age, *cast(_Range, child_config()["age_range"]), "yr")
         return cls(
             height=_census_at(age, "height"),

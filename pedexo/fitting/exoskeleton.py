@@ -208,7 +208,7 @@ def fit_exoskeleton(
         )
         hip_width = max(child_width, w_low)
     else:
-        hip_width = as_float("hip width", hip_width)
+        hip_width = as_float("hip width", hip_width, finite=False)
         OutOfRangeError.check("hip width", hip_width, w_low, w_high, "m", "frame adjustability")
         OutOfRangeError.check(
             "hip width", hip_width, child_width, None, "m", "at least the child's hip width"
@@ -219,7 +219,7 @@ def fit_exoskeleton(
         )
         thigh_length = _hole(child_thigh)[1] if snap_to_hole else child_thigh
     else:
-        thigh_length = as_float("thigh length", thigh_length)
+        thigh_length = as_float("thigh length", thigh_length, finite=False)
         OutOfRangeError.check(
             "thigh length", thigh_length, l_low, l_high, "m", "frame adjustability"
         )

@@ -62,7 +62,9 @@ def test_measured_dimensions_override_estimates():
         ({"height": 1.3, "mass": -3.0}, "mass"),
         ({"height": 0.3, "mass": 30.0}, "height"),
         ({"height": 1.3, "mass": 30.0, "age": 3}, "age"),
-        ({"height": 1.3, "mass": 30.0, "thigh_length": 0.05}, "thigh length"),
+        ({"height": 1.3, "mass": 30.0, "thigh_length": 0.05}, "child's thigh length"),
+        ({"height": 1.3, "mass": 30.0, "hip_width": 0.5}, "child's hip width"),
+        ({"height": 1.3, "mass": float("nan")}, "mass"),
     ],
 )
 def test_bad_children_raise_out_of_range(kwargs, name):
@@ -78,7 +80,15 @@ def test_from_age_outside_target_population(age):
         pedexo.Child.from_age(age)
 
 
-@pytest.mark.parametrize("value", ["abc", None, float("nan"), True])
+@pytest.mark.parametrize("value", ["abc", None, True])
 def test_non_numbers_raise_invalid_input(value):
     with pytest.raises(pedexo.InvalidInputError, match="age"):
         pedexo.Child.from_age(value)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_a_number_that_is_not_finite_is_out_of_the_age_range(value):
+    with pytest.raises(pedexo.OutOfRangeError, match=r"age = (nan|inf) yr .* \[6, 11\] yr"):
+        pedexo.Child.from_age(value)
+    with pytest.raises(pedexo.OutOfRangeError, match=r"\[6, 11\] yr"):
+        pedexo.Child(height=1.3, mass=30.0, age=value)
