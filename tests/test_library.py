@@ -79,7 +79,7 @@ def children(tmp_path_factory) -> Path:
     return path
 
 
-FAILING = {"speeds": ("Free",), "option_sets": ({"name": "short", "max_iter": 0},), "quiet": True}
+FAILING = {"speeds": ("Free",), "option_sets": ({"name": "short", "max_iter": 1},), "quiet": True}
 
 
 @pytest.fixture(scope="module")
