@@ -492,7 +492,7 @@ def test_the_command_line(tmp_path, capsys):
     (tmp_path / "kids.csv").write_text("id,height,mass\nheavy,1.3,-5\n")
     assert main([*argv, "-q"]) == 2 and "mass = -5 kg" in capsys.readouterr().err
     assert main(["library", str(tmp_path / "lib2"), "--speeds", "Jog", "-q"]) == 2
-    argv = ["library", str(tmp_path / "all"), "--ages", "8", "--max-iter", "0", "--workers", "1"]
+    argv = ["library", str(tmp_path / "all"), "--ages", "8", "--max-iter", "1", "--workers", "1"]
     assert main([*argv, "--speeds", "all", "--no-figure", "-q", "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["options"]["speeds"] == list(pedexo.SPEEDS)
     assert not (tmp_path / "lib2").exists() and not (tmp_path / "lib").exists()
