@@ -41,6 +41,7 @@ from .. import native
 from .._version import __version__
 from . import compiled_model
 from .compiled_model import N_EVENTS, CompiledModel
+from .controllers import FeedforwardPD
 from .integrators import DormandPrince, OutcomeError, dense, locate_event
 
 __all__ = [
@@ -338,10 +339,10 @@ def _key(model: Any, controller: Any, options: Any, h_min: float) -> str:
         add(frame.parentJoint, frame.placement.rotation, frame.placement.translation)
     add(pm.armature, pm.gravity.linear, model.pin_index, model.B)
     digest.update(f"{model.stance_leg}|{type(controller).__name__}".encode())
-    add(controller.P, controller.D, controller._knots, controller.manifold.coefficients)
-    add(controller.theta_min, controller._span)
-    if hasattr(controller, "_ff_u"):
-        add(controller._ff_s, controller._ff_u, controller.impact_window)
+    add(controller.P, controller.D, controller.manifold.knots, controller.manifold.coefficients)
+    add(controller.theta_min, controller.theta_span)
+    if isinstance(controller, FeedforwardPD):
+        add(controller.feedforward_phases, controller.feedforward_torques, controller.impact_window)
     o = options
     add(o.discrete, o.friction, o.saturate, o.check_stance_force, o.ground_friction)
     add(o.fall_pitch, o.scuff_tolerance, o.min_phase_rate, o.rtol, o.atol, o.max_step, h_min)

@@ -210,10 +210,10 @@ def _controller(controller: Any, options: SimOptions) -> ca.Function:
     """The motor torque u(x, θ, θ̇) of a PhasePD / FeedforwardPD as an MX function."""
     x = ca.MX.sym("x", 10)
     theta, theta_dot = ca.MX.sym("theta"), ca.MX.sym("theta_dot")
-    span = controller._span
+    span = controller.theta_span
     s = (theta - controller.theta_min) / span
     sd = theta_dot / span
-    knots = np.asarray(controller._knots, dtype=float)
+    knots = np.asarray(controller.manifold.knots, dtype=float)
     coef = np.asarray(controller.manifold.coefficients, dtype=float)  # (pieces, m, 4)
     m = coef.shape[1]
     origin = np.concatenate([[knots[0]], knots])  # d = s − knots[i − 1] (i > 0), s − knots[0]
@@ -230,12 +230,12 @@ def _controller(controller: Any, options: SimOptions) -> ca.Function:
     P, D = ca.DM(controller.P), ca.DM(controller.D)
     pd = P * (h - x[1:5]) + D * (dh * sd - x[6:10])
     if isinstance(controller, FeedforwardPD):
-        ks = np.asarray(controller._ff_s, dtype=float)
+        ks = np.asarray(controller.feedforward_phases, dtype=float)
         ff_table = ca.interpolant(
             "feedforward",
             "linear",
             [ks],
-            np.asarray(controller._ff_u).ravel(order="C"),
+            np.asarray(controller.feedforward_torques).ravel(order="C"),
             {"lookup_mode": ["binary"]},
         )
         ff = ff_table(ca.fmin(ca.fmax(s, ks[0]), ks[-1]))

@@ -134,6 +134,12 @@ class ManifoldController(ABC):
             raise InvalidInputError("gait", f"θ range {low}..{high}", "θ_max > θ_min")
         self.dynamics = PinnedDynamics(self.model)
 
+    @property
+    def theta_span(self) -> float:
+        """θ_max − θ_min: the phase variable's range over the step [rad]; s = (θ − θ_min) /
+        θ_span."""
+        return self._span
+
     def phase(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
         """(s, ṡ) of the state [-, 1/s]."""
         theta, theta_dot = self.dynamics.set_state(np.asarray(q, float), np.asarray(dq, float))
@@ -502,6 +508,17 @@ class FeedforwardPD(PhasePD):
         self._pd_fast = self._fast
         self._fast = self._make_fast_ff(self._pd_fast)
         self.torque_at_phase = self._fast  # type: ignore[method-assign]
+
+    @property
+    def feedforward_phases(self) -> np.ndarray:
+        """The phases s_k of the fed-forward torque samples (k,) [-], strictly increasing."""
+        return self._ff_s
+
+    @property
+    def feedforward_torques(self) -> np.ndarray:
+        """The fed-forward torques at :attr:`feedforward_phases` (k, 4) [N·m] (the gait's,
+        times ``feedforward_scale``), linearly interpolated in s between them."""
+        return self._ff_u
 
     def feedforward(self, s: float) -> np.ndarray:
         """u*(s) (4,) [N·m]."""
