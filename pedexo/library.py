@@ -60,10 +60,8 @@ engine (:mod:`pedexo.library_engines`).
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
-import hashlib
 import importlib
 import io
 import json
@@ -86,25 +84,14 @@ from .gait import SPEEDS, Gait, GaitOptions
 from .gait.schwartz import check_speed
 from .library_chunks import run_chunk, work
 from .library_engines import Engine, connect, engine, optional_module
+from .library_folder import FORMAT, KINDS, MARKER, LibraryFolder, Result, format_value, parse_value
 from .library_index import COLUMNS, NAME, blank_row, plan_cases, plot_library
-
-try:
-    import fcntl
-except ImportError:  # not POSIX: a library folder is not locked
-    fcntl = None  # type: ignore[assignment]
 
 __all__ = ["FORMAT", "MARKER", "STATUSES", "Library", "LibraryOptions", "library"]
 
-FORMAT = "pedexo-library"
-"""The ``format`` of ``library.json``."""
-MARKER = "library.json"
-"""The file that marks a folder as a pedexo gait library (and lets it be resumed)."""
 STATUSES = ("ok", "failed", "invalid", "error", "pending")
 """A case's status: solved; the solver failed; a bad child or frame setting; an unexpected
 error or a lost worker (run again on resume); not run yet (an interrupted library)."""
-_CACHED = ("ok", "failed", "invalid")
-_KINDS = {name: kind for name, kind, _ in COLUMNS}
-Result = dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -207,130 +194,6 @@ def _lost(item: Mapping[str, Any], reason: str) -> list[Result]:
     return [_error(c, reason) for c, run in zip(item["cases"], item["run"]) if run]
 
 
-# -- the folder ----------------------------------------------------------------------------------
-class _Folder:
-    """The library folder: new, empty or a library (:data:`MARKER`); locked while in use."""
-
-    def __init__(self, target: str | os.PathLike[str]):
-        self.path = t = Path(target)
-        if t.is_symlink() or (t.exists() and not t.is_dir()):
-            raise PedexoError(f"cannot write a library into {t}: it is not a directory")
-        if t.is_dir() and not _skeleton(t):
-            marker = t / MARKER
-            if not marker.is_file() or read_json_object(marker, MARKER).get("format") != FORMAT:
-                raise PedexoError(
-                    f"cannot write a library into {t}: it holds other files (not a pedexo "
-                    "library); choose a new or empty folder"
-                )
-        try:
-            for folder in (t, t / "gaits", t / "cases"):
-                folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-            fd = os.open(t / ".lock", os.O_WRONLY | os.O_CREAT, 0o600)
-            self._lock = os.fdopen(fd, "w")  # held until close()
-        except OSError as error:
-            raise PedexoError(f"cannot write a library into {t}: {error.strerror}") from None
-        if fcntl is None:  # not POSIX: no lock
-            return
-        try:
-            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            # the run that held it may have removed it between our open and flock
-            if os.fstat(self._lock.fileno()).st_ino != os.stat(t / ".lock").st_ino:
-                raise OSError("the lock file was replaced")
-        except OSError:
-            self._lock.close()
-            raise PedexoError(f"{t} is in use by another pedexo library run") from None
-
-    def close(self) -> None:
-        """Remove the lock file and release the lock (a finished or interrupted library
-        keeps no ``.lock``)."""
-        with contextlib.suppress(OSError):
-            (self.path / ".lock").unlink()
-        self._lock.close()
-
-    def cached(self, case: Mapping[str, Any], retry_failed: bool) -> dict[str, Any] | None:
-        """The row of a finished case with this case's key, or None (run it)."""
-        try:
-            record = json.loads((self.path / "cases" / f"{case['name']}.json").read_bytes())
-            row = record["row"]
-            if record["key"] != case["key"] or row["status"] not in _CACHED:
-                return None
-            if retry_failed and row["status"] != "ok":
-                return None
-            if row["status"] == "ok":
-                data = (self.path / row["gait_file"]).read_bytes()
-                if hashlib.sha256(data).hexdigest() != record["gait_sha256"]:
-                    return None
-            return {name: _typed(name, row.get(name)) for name in _KINDS}
-        except (OSError, ValueError, KeyError, TypeError, AttributeError):
-            return None
-
-    def gait_text(self, name: str) -> str | None:
-        """The text of a case's gait file (``None``: none, or unreadable)."""
-        try:
-            return (self.path / "gaits" / f"{name}.json").read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
-            return None
-
-    def store(self, case: Mapping[str, Any], result: Result) -> dict[str, Any]:
-        """Write a finished case's gait file (or remove a stale one) and its record; returns
-        its row."""
-        row = dict(result["row"])
-        if row["pedexo_version"] != __version__:
-            row.update(
-                status="error",
-                reason=f"the worker runs pedexo {row['pedexo_version']}, not {__version__}",
-                gait_file=None,
-            )
-        gait = self.path / "gaits" / f"{case['name']}.json"
-        digest = None
-        if row["status"] == "ok":
-            write_text_atomic(result["gait"], gait)
-            digest = hashlib.sha256(result["gait"].encode("utf-8")).hexdigest()
-        else:
-            gait.unlink(missing_ok=True)
-        if row["status"] in _CACHED:
-            record = {"format": "pedexo-library-case", "format_version": 1, "key": case["key"]}
-            record.update(inputs=case, row=row, gait_sha256=digest)
-            text = json.dumps(jsonable(record), indent=1, allow_nan=False) + "\n"
-            write_text_atomic(text, self.path / "cases" / f"{case['name']}.json")
-        return row
-
-
-def _skeleton(folder: Path) -> bool:
-    """True when ``folder`` holds nothing, or only the empty skeleton of a library whose
-    first run stopped before its marker was written."""
-    for entry in folder.iterdir():
-        if entry.name not in (".lock", "gaits", "cases"):
-            return False
-        if entry.is_dir() and (entry.is_symlink() or any(entry.iterdir())):
-            return False
-    return True
-
-
-def _typed(name: str, value: object) -> object:
-    """A value of a case record (JSON: a non-finite float as text) as its column's kind."""
-    return _parse(name, value) if isinstance(value, str) and _KINDS[name] == "float" else value
-
-
-def _parse(name: str, text: str) -> object:
-    if text == "":
-        return None
-    kind = _KINDS[name]
-    if kind == "float":
-        return float(text)
-    if kind == "int":
-        return int(float(text))
-    if kind == "bool":
-        return text == "True"
-    return text
-
-
-def _format(value: object) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return ""
-    return str(value)
-
-
 # -- the result ----------------------------------------------------------------------------------
 @dataclass
 class Library:
@@ -381,7 +244,7 @@ class Library:
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow([name for name, _, _ in COLUMNS])
         for row in self.rows:
-            writer.writerow([_format(row.get(name)) for name, _, _ in COLUMNS])
+            writer.writerow([format_value(row.get(name)) for name, _, _ in COLUMNS])
         return stream.getvalue()
 
     def to_dataframe(self) -> Any:
@@ -437,7 +300,7 @@ class Library:
         except OSError as error:
             raise PedexoError(f"cannot read {path / 'index.csv'}: {error.strerror}") from None
         reader = csv.DictReader(io.StringIO(text))
-        rows = [{k: _parse(k, r.get(k) or "") for k in _KINDS} for r in reader]
+        rows = [{k: parse_value(k, r.get(k) or "") for k in KINDS} for r in reader]
         return cls(
             folder=path,
             rows=rows,
@@ -508,7 +371,7 @@ def _library(
     started: float,
 ) -> Library:
     """:func:`library` once its options, cases and Dask client are known."""
-    folder = _Folder(out)
+    folder = LibraryFolder(out)
     result = Library(folder=folder.path, rows=[], options=jsonable(dataclasses.asdict(opts)))
     rows: dict[str, dict[str, Any]] = {}
 
@@ -561,7 +424,7 @@ def _run(
     todo: list[dict[str, Any]],
     items: list[dict[str, Any]],
     run: Engine,
-    folder: _Folder,
+    folder: LibraryFolder,
     rows: dict[str, dict[str, Any]],
     bar: Any,
     snapshot: Callable[[], None],
