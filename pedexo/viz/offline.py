@@ -7,14 +7,25 @@ server process costs about a second. :class:`OfflineWindow` runs the server's ow
 handler (``ZMQWebSocketBridge.handle_zmq`` of meshcat 0.3.2, unchanged) in this process, on a
 bridge object that has no sockets and no web server: the same scene tree, the same page,
 byte for byte (``tests/viz/test_playback.py`` compares it with the server's page).
+
+meshcat names every object it creates by a time-based UUID (``uuid.uuid1``), so two pages of
+the same scene would differ; inside :func:`numbered_objects` the names count 1, 2, 3, … instead,
+and the same scene makes the same page, byte for byte (results are reproducible, and their
+manifest's SHA-256 with them).
 """
 
 from __future__ import annotations
 
+import contextlib
+import itertools
+import threading
+import uuid
 import warnings
+from collections.abc import Iterator
 from typing import Any
 
 import meshcat
+import meshcat.geometry
 import umsgpack
 
 with warnings.catch_warnings():  # meshcat 0.3.2 imports zmq.eventloop.ioloop (deprecated)
@@ -22,7 +33,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports zmq.eventloop.ioloop (d
     from meshcat.servers.tree import SceneTree
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
-__all__ = ["OfflineWindow", "offline_visualizer"]
+__all__ = ["OfflineWindow", "numbered_objects", "offline_visualizer"]
 
 
 class _Replies:
@@ -76,3 +87,29 @@ class OfflineWindow:
 def offline_visualizer() -> meshcat.Visualizer:
     """A ``meshcat.Visualizer`` on an :class:`OfflineWindow`."""
     return meshcat.Visualizer(window=OfflineWindow())
+
+
+class _CountingNames:
+    """Stands in for :mod:`uuid` in ``meshcat.geometry``: ``uuid1()`` counts 1, 2, 3, …"""
+
+    def __init__(self) -> None:
+        self._next = itertools.count(1)
+
+    def uuid1(self) -> uuid.UUID:
+        return uuid.UUID(int=next(self._next))
+
+
+_NAMING = threading.Lock()
+
+
+@contextlib.contextmanager
+def numbered_objects() -> Iterator[None]:
+    """Inside the block, meshcat's objects are named 1, 2, 3, … (as UUIDs) instead of by the
+    time of their creation: the same scene gives the same page. One block at a time (a lock)."""
+    with _NAMING:
+        saved = meshcat.geometry.uuid
+        meshcat.geometry.uuid = _CountingNames()
+        try:
+            yield
+        finally:
+            meshcat.geometry.uuid = saved

@@ -50,7 +50,7 @@ from ..gait import Gait, reference_gait
 from ..simulation import Simulation, gait_world_trajectory
 from ..simulation.world import world_configurations
 from ._meshcat_server import LoopbackViewer
-from .offline import offline_visualizer
+from .offline import numbered_objects, offline_visualizer
 
 __all__ = [
     "LOOP_FOREVER",
@@ -359,8 +359,9 @@ def html_page_trajectory(
     """A self-contained HTML page (about 1 MB: the viewer's JavaScript is inlined) that plays
     the trajectory offline; ``urdf``, ``times``, ``q``, ``**options`` as for :func:`animate`."""
     visualizer = offline_visualizer()  # the page needs the scene, not a server
-    animate(visualizer, urdf, times, q, **options)
-    page = visualizer.static_html()
+    with numbered_objects():  # the same scene, the same page
+        animate(visualizer, urdf, times, q, **options)
+        page = visualizer.static_html()
     return page.replace("<title>MeshCat</title>", f"<title>{_html.escape(title)}</title>", 1)
 
 

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from pedexo.errors import InvalidInputError, OutOfRangeError
-from pedexo.viz.offline import OfflineWindow, offline_visualizer
+from pedexo.viz.offline import OfflineWindow, numbered_objects, offline_visualizer
 from pedexo.viz.playback import (
     LOOP_FOREVER,
     LoopbackViewer,
@@ -369,26 +369,33 @@ def test_export_writes_a_self_contained_page(exported):
     assert sorted(p.name for p in path.parent.iterdir()) == ["gait.html"]
 
 
-def test_offline_page_is_the_servers_page(real_urdf, monkeypatch):
+def test_offline_page_is_the_servers_page(real_urdf):
     """The page is written without a server (pedexo.viz.offline): it must be the page meshcat's
-    own server makes of the same scene, byte for byte (meshcat names objects by time-based
-    UUIDs, drawn here from the same sequence for both)."""
-    import uuid
-
-    import meshcat.geometry
-
+    own server makes of the same scene, byte for byte (objects numbered, not timed, in both)."""
     t, q = _walk(real_urdf, n=9)
 
     def scene(vis):
-        names = iter(uuid.UUID(int=i) for i in range(1, 100_000))
-        monkeypatch.setattr(meshcat.geometry.uuid, "uuid1", lambda: next(names))
-        animate(vis, real_urdf, t, q, footprints=[(0.45, 0.0)])
-        return vis.static_html()
+        with numbered_objects():
+            animate(vis, real_urdf, t, q, footprints=[(0.45, 0.0)])
+            return vis.static_html()
 
     page = scene(offline_visualizer())
     with LoopbackViewer() as viewer:
         served = scene(viewer.visualizer)
     assert page == served and len(page) > len(OfflineWindow().get_scene()) + 10_000
+
+
+def test_the_same_scene_gives_the_same_page(tmp_path, real_urdf):
+    """Exported twice, the page is the same file (meshcat would name its objects by time)."""
+    t, q = _walk(real_urdf, n=9)
+    a = export_html_trajectory(real_urdf, t, q, tmp_path / "a.html")
+    b = export_html_trajectory(real_urdf, t, q, tmp_path / "b.html")
+    assert a.read_bytes() == b.read_bytes()
+    vis = offline_visualizer()  # without the numbering, two pages of one scene differ
+    animate(vis, real_urdf, t, q)
+    other = offline_visualizer()
+    animate(other, real_urdf, t, q)
+    assert vis.static_html() != other.static_html()
 
 
 def test_failed_export_leaves_existing_file_untouched(tmp_path):
