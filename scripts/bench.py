@@ -1,10 +1,11 @@
 """Benchmarks of pedexo beside its peers: prints the median time of each case.
 
-Run from the repository: ``.venv/bin/python scripts/bench.py [sections...]`` (sections: urdf,
-dynamics, casadi, optimize, simulate, stability, reproduce; default all). Each pedexo case is
-measured in the same run as its peer where one exists: raw Pinocchio calls for the dynamics,
-MuJoCo on the same URDF for the closed loop, Drake's DirectCollocation when ``pydrake`` is
-installed. The issues' speed targets are printed beside the medians; nothing here asserts.
+Run from the repository: ``.venv/bin/python scripts/bench.py [sections...]`` (sections:
+urdf, dynamics, casadi, optimize, simulate, stability, rocker, reproduce; default all). Each
+pedexo case is measured in the same run as its peer where one exists: raw Pinocchio calls for
+the dynamics, MuJoCo on the same URDF for the closed loop, Drake's DirectCollocation when
+``pydrake`` is installed. The issues' speed targets are printed beside the medians; nothing
+here asserts.
 """
 
 from __future__ import annotations
@@ -422,6 +423,30 @@ def stability_cases() -> list[Case]:
     return []
 
 
+def rocker_cases() -> list[Case]:
+    """optimize_gait end to end with rocker feet (``--foot rocker``, issue 11's device target
+    < 2 s), the 8-year-old at free speed: the first solve in this process (the NLP built) and
+    again on the reused build, 3 runs each."""
+    from pedexo.gait.problem import clear_problem_cache
+
+    child, fit, _ = _child8()
+    model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
+    runs: dict[str, list[float]] = {"first": [], "reused": []}
+    for _ in range(3):
+        clear_problem_cache()
+        for kind in ("first", "reused"):
+            start = time.perf_counter()
+            gait = pedexo.optimize_gait(model, child, fit=fit)
+            runs[kind].append(time.perf_counter() - start)
+    print(
+        f"{'optimize: rocker feet, end to end (build + solve + check)':60s} "
+        f"{_format(statistics.median(runs['first'])):>11s}  < 2 s (issue 11); "
+        f"{gait.stats['iterations']} iterations"
+    )
+    print(f"{'  on the reused build':60s} {_format(statistics.median(runs['reused'])):>11s}")
+    return []
+
+
 def reproduce_cases() -> list[Case]:
     """``pedexo reproduce`` as a user runs it (a fresh process, default age 8, results in a
     temporary folder), 3 runs; the stages' shares from the last run's summary."""
@@ -457,6 +482,7 @@ SECTIONS: dict[str, Callable[[], list[Case]]] = {
     "optimize": optimization_cases,
     "simulate": simulation_cases,
     "stability": stability_cases,
+    "rocker": rocker_cases,
     "reproduce": reproduce_cases,
 }
 
