@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -32,6 +31,7 @@ from .comparison import ModeResult, comparison_table
 from .dynamics import BipedModel
 from .fitting import Child, build_urdf, fit_exoskeleton
 from .gait import Gait, compare_to_normative, spatiotemporal
+from .library_engines import cpus
 from .paper import PAPER
 from .reproduce_modes import (
     InlineRunner,
@@ -105,7 +105,7 @@ def reproduce(
     child = Child.from_age(age)  # bad input fails before anything is written
     with StagedFolder(out) as stage:
         if parallel is None:
-            parallel = len(os.sched_getaffinity(0)) >= 2
+            parallel = cpus() >= 2
         modes = {"stability": stability, "mujoco": mujoco, "parallel": parallel}
         result = _run(child, age, stage.path, progress, html, plots, modes)
         stage.commit({"age": age, "speed": "Free", "frame": "paper's configuration"}, __version__)

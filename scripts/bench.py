@@ -455,6 +455,8 @@ def reproduce_cases() -> list[Case]:
     import tempfile
     from pathlib import Path
 
+    from pedexo.library_engines import cpus
+
     runs: list[float] = []
     with tempfile.TemporaryDirectory() as folder:
         for _ in range(3):
@@ -470,7 +472,7 @@ def reproduce_cases() -> list[Case]:
     print(
         f"{'reproduce: pedexo reproduce, end to end (3 runs)':60s} "
         f"{_format(statistics.median(runs)):>11s}  <= 10 s (issue 12); "
-        f"{len(os.sched_getaffinity(0))} cores; last run: {stages}"
+        f"{cpus()} cores; last run: {stages}"
     )
     return []
 
