@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import Terminated
+from ..interrupts import deferred_interrupts
 from .options import GaitOptions
 
 __all__ = [
@@ -102,29 +103,15 @@ def interrupts_noted(callback: Any) -> Iterator[None]:
     Raising inside the solve would reach CasADi, which turns it into a solver failure (and a
     warning); instead the handlers only note the signal, the iteration callback asks IPOPT to
     stop at its next iteration (milliseconds later), and the signal's own handler runs after
-    the solve (KeyboardInterrupt, or the command line's SIGTERM exception).
+    the solve (KeyboardInterrupt, or the command line's SIGTERM exception): see
+    :func:`pedexo.interrupts.deferred_interrupts`.
     """
-    previous: dict[int, Any] = {}
-    signum: int
 
-    def note(signum: int, frame: object) -> None:
+    def note(signum: int) -> None:
         callback.interrupted = callback.interrupted or signum
 
-    try:
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            handler = signal.getsignal(signum)
-            if callable(handler):
-                signal.signal(signum, note)  # raises off the main thread: nothing to restore
-                previous[signum] = handler
-    except ValueError:  # not the main thread: signals are not ours to handle
-        pass
-    try:
+    with deferred_interrupts(note):
         yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-    if callback.interrupted in previous:
-        previous[callback.interrupted](callback.interrupted, None)
 
 
 def run(function: ca.Function, callback: Any, **inputs: Any) -> tuple[dict, dict]:
