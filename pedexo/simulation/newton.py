@@ -11,6 +11,7 @@ Both search along the Newton step (halving it while the map fails or the residua
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -129,17 +130,7 @@ def fixed_point(
             dz = np.linalg.solve(J - np.eye(n), -F)
         except np.linalg.LinAlgError:
             raise failure("J − I is singular (an eigenvalue at 1)", "singular") from None
-        scale = 1.0  # damped: halve the step while the map fails or the residual grows
-        while True:
-            z_new = z + scale * dz
-            try:
-                F_new = P(z_new) - z_new
-                r_new = float(np.max(np.abs(F_new)))
-            except SolverError:
-                r_new = math.inf
-            if r_new < residual or scale <= 1.0 / 64:
-                break
-            scale *= 0.5
+        z_new, F_new, r_new, _ = _damped_step(lambda v: (P(v), None), z, dz, residual)
         if not math.isfinite(r_new):
             raise failure("the map fails along the Newton direction", "map_failed")
         iterations += 1
@@ -205,18 +196,9 @@ def fixed_point_exact(
         # inexact Newton: far from the solution the map needs no more accuracy than 1e-5 of
         # the residual (its error is ≈ 2 × rtol)
         rtol_k = max(rtol, min(1e-6, 1e-5 * residual))
-        scale = 1.0
-        while True:
-            z_new = z + scale * dz
-            try:
-                P_new, data_new = emap.value(z_new, rtol_k)
-                F_new = P_new - z_new
-                r_new = float(np.max(np.abs(F_new)))
-            except SolverError:
-                r_new = math.inf
-            if r_new < residual or scale <= 1.0 / 64:
-                break
-            scale *= 0.5
+        z_new, F_new, r_new, data_new = _damped_step(
+            functools.partial(emap.value, rtol=rtol_k), z, dz, residual
+        )
         if not math.isfinite(r_new):
             raise _failure("the map fails along the Newton direction", J, residual)
         iterations += 1
@@ -238,6 +220,30 @@ def fixed_point_exact(
         map_evaluations=emap.evaluations,
     )
     return solution, data
+
+
+def _damped_step(
+    value: Callable[[np.ndarray], tuple[np.ndarray, Any]],
+    z: np.ndarray,
+    dz: np.ndarray,
+    residual: float,
+) -> tuple[np.ndarray, np.ndarray, float, Any]:
+    """The damped Newton step of both solvers: z + s dz for s = 1, 1/2, …, 1/64, the first
+    where the map ``value`` (z ↦ (P(z), its data); :class:`SolverError` when it fails) gives
+    a residual below ``residual``, else the last one tried. Returns (z_new, F_new = P − z,
+    its residual (inf: the map failed there), the map's data)."""
+    scale = 1.0
+    while True:
+        z_new = z + scale * dz
+        try:
+            P_new, data = value(z_new)
+            F_new = P_new - z_new
+            r_new = float(np.max(np.abs(F_new)))
+        except SolverError:
+            F_new, data, r_new = np.full_like(z, math.inf), None, math.inf
+        if r_new < residual or scale <= 1.0 / 64:
+            return z_new, F_new, r_new, data
+        scale *= 0.5
 
 
 def _failure(message: str, J: np.ndarray | None, residual: float) -> SolverError:
