@@ -15,7 +15,7 @@ Input: URDF text from :mod:`pedexo.fitting`. Output: a :class:`BipedModel`.
 
 from __future__ import annotations
 
-from .biped import BipedModel, Impact, sagittal_model
+from .biped import BipedModel, Impact, point_contacts, sagittal_model
 from .casadi_rbd import CasadiDynamics
 from .casadi_twin import BipedCasadi
 from .pinned import PhaseTorque, PinnedDynamics
@@ -29,5 +29,6 @@ __all__ = [
     "PhaseTorque",
     "PinnedDynamics",
     "StanceRootedModel",
+    "point_contacts",
     "sagittal_model",
 ]

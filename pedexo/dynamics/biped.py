@@ -18,6 +18,7 @@ variation, impulse dynamics) on the model built from the URDF.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,10 +41,33 @@ from ..fitting import Child, FrameFit, build_urdf
 from .rocker import contact_point_jacobian, foot_radius, inelastic_impact
 from .rooted import StanceRootedModel
 
-__all__ = ["BipedModel", "Impact", "sagittal_model"]
+__all__ = ["BipedModel", "Impact", "point_contacts", "sagittal_model"]
 
 
 _XZ = slice(0, 3, 2)  # rows x and z of a 6-row Jacobian, components x and z of a 3-vector
+
+
+def point_contacts(
+    model: pin.Model, data: pin.Data, frames: Sequence[int]
+) -> tuple[pin.StdVec_RigidConstraintModel, pin.StdVec_RigidConstraintData]:
+    """3-D point contacts at ``model``'s frames ``frames`` (LOCAL_WORLD_ALIGNED) and their
+    data, initialized on ``data`` for ``pin.constraintDynamics`` and ``pin.impulseDynamics``
+    (a point foot on the ground: the stance foot, a landing foot)."""
+    contacts = pin.StdVec_RigidConstraintModel()
+    contact_datas = pin.StdVec_RigidConstraintData()
+    for frame_id in frames:
+        frame = model.frames[frame_id]
+        contact = pin.RigidConstraintModel(
+            pin.ContactType.CONTACT_3D,
+            model,
+            frame.parentJoint,
+            frame.placement,
+            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+        )
+        contacts.append(contact)
+        contact_datas.append(contact.createData())
+    pin.initConstraintDynamics(model, data, contacts, contact_datas)
+    return contacts, contact_datas
 
 
 def sagittal_model(urdf: str) -> pin.Model:
@@ -247,15 +271,9 @@ class BipedModel:
         return out[0], out[1]
 
     def _impulse_setup(self, pin) -> None:
-        frame = self.model.frames[self._swing_foot]
-        contact = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_3D, self.model, frame.parentJoint, frame.placement, self._lwa
+        self._contacts, self._contact_datas = point_contacts(
+            self.model, self.data, [self._swing_foot]
         )
-        self._contacts = pin.StdVec_RigidConstraintModel()
-        self._contacts.append(contact)
-        self._contact_datas = pin.StdVec_RigidConstraintData()
-        self._contact_datas.append(contact.createData())
-        pin.initConstraintDynamics(self.model, self.data, self._contacts, self._contact_datas)
         self._prox = pin.ProximalSettings(1e-12, 1e-12, 1)
 
     # -- coordinate maps ----------------------------------------------------------------

@@ -40,7 +40,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .biped import BipedModel
+from .biped import BipedModel, point_contacts
 from .casadi_twin import BipedCasadi
 
 __all__ = ["DoubleSupportCasadi", "DoubleSupportModel"]
@@ -199,17 +199,9 @@ class DoubleSupportModel:
         q, dq = np.asarray(q, float), np.asarray(dq, float)
         qe, dqe = self.biped.extended_state(q, dq)
         m = self.model
-        models = pin.StdVec_RigidConstraintModel()
-        datas = pin.StdVec_RigidConstraintData()
-        for frame_id in (self.trail, self.lead):  # in single support: swing lands, stance stays
-            frame = m.frames[frame_id]
-            c = pin.RigidConstraintModel(
-                pin.ContactType.CONTACT_3D, m, frame.parentJoint, frame.placement, self._lwa
-            )
-            models.append(c)
-            datas.append(c.createData())
         d = m.createData()
-        pin.initConstraintDynamics(m, d, models, datas)
+        # in single support: swing lands, stance stays
+        models, datas = point_contacts(m, d, (self.trail, self.lead))
         v = pin.impulseDynamics(
             m,
             d,

@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from .biped import BipedModel
+from .biped import BipedModel, point_contacts
 
 __all__ = ["PhaseTorque", "PinnedDynamics"]
 
@@ -53,16 +53,8 @@ class PinnedDynamics:
         self._stance = biped.stance_foot_frame
         self._swing = biped.swing_foot_frame
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        frame = pm.frames[self._stance]
-        contact = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_3D, pm, frame.parentJoint, frame.placement, self._lwa
-        )
-        self._contacts = pin.StdVec_RigidConstraintModel()
-        self._contacts.append(contact)
-        self._contact_datas = pin.StdVec_RigidConstraintData()
-        self._contact_datas.append(contact.createData())
+        self._contacts, self._contact_datas = point_contacts(pm, self.data, [self._stance])
         self._contact_data = self._contact_datas[0]
-        pin.initConstraintDynamics(pm, self.data, self._contacts, self._contact_datas)
         # The planar model makes the 3D contact rank 2: a tiny proximal term regularizes the
         # lateral row (its force is zero); two iterations reach machine precision.
         self._prox = pin.ProximalSettings(1e-14, 1e-12, 2)

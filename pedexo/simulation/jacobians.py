@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics import BipedModel
+from ..dynamics import BipedModel, point_contacts
 from ..errors import InvalidInputError, PedexoError, SolverError
 from ..fitting import actuator_friction_slope
 from .closed_loop import ClosedLoop
@@ -168,15 +168,7 @@ class ClosedLoopJacobian:
         self.kin = StanceKinematics(biped)
         pm = biped.model
         self.pm, self.data = pm, pm.createData()
-        frame = pm.frames[biped.stance_foot_frame]
-        contact = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_3D, pm, frame.parentJoint, frame.placement, _LWA
-        )
-        self.contacts = pin.StdVec_RigidConstraintModel()
-        self.contacts.append(contact)
-        self.contact_datas = pin.StdVec_RigidConstraintData()
-        self.contact_datas.append(contact.createData())
-        pin.initConstraintDynamics(pm, self.data, self.contacts, self.contact_datas)
+        self.contacts, self.contact_datas = point_contacts(pm, self.data, [biped.stance_foot_frame])
         # as PinnedDynamics: the planar model makes the 3D contact rank 2
         self.prox = pin.ProximalSettings(1e-14, 1e-12, 2)
         idx = biped.pin_index
@@ -318,15 +310,7 @@ class ImpactJacobian:
         self.kin = StanceKinematics(biped)
         pm = biped.model
         self.pm, self.data = pm, pm.createData()
-        frame = pm.frames[biped.swing_foot_frame]
-        contact = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_3D, pm, frame.parentJoint, frame.placement, _LWA
-        )
-        self.contacts = pin.StdVec_RigidConstraintModel()
-        self.contacts.append(contact)
-        self.contact_datas = pin.StdVec_RigidConstraintData()
-        self.contact_datas.append(contact.createData())
-        pin.initConstraintDynamics(pm, self.data, self.contacts, self.contact_datas)
+        self.contacts, self.contact_datas = point_contacts(pm, self.data, [biped.swing_foot_frame])
         self.prox = pin.ProximalSettings(1e-12, 1e-12, 1)  # as BipedModel.impact
         idx = biped.pin_index
         self.rows, self.ih = idx[2:], idx[:2]
