@@ -21,7 +21,6 @@ from __future__ import annotations
 from ..fitting import actuator_friction
 from .closed_loop import ClosedLoop
 from .controllers import (
-    IOFL,
     Controller,
     FeedforwardPD,
     ManifoldController,
@@ -31,6 +30,7 @@ from .controllers import (
 )
 from .events import OUTCOMES, Event
 from .hybrid import run_hybrid, simulate
+from .iofl import IOFL
 from .options import DEFAULT_CONTROL_RATE, SimOptions
 from .result import Simulation
 from .stability import PoincareResult, poincare_analysis

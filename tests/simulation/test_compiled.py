@@ -16,7 +16,8 @@ from pedexo.simulation import simulate
 from pedexo.simulation.closed_loop import ClosedLoop
 from pedexo.simulation.compiled_loop import compiled_loop_for
 from pedexo.simulation.compiled_model import CompiledModel
-from pedexo.simulation.controllers import IOFL, FeedforwardPD, PhasePD
+from pedexo.simulation.controllers import FeedforwardPD, PhasePD
+from pedexo.simulation.iofl import IOFL
 from pedexo.simulation.options import SimOptions
 
 from ..conftest import default_gait, paper_gait

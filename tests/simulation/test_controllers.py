@@ -14,7 +14,6 @@ from pedexo.errors import InvalidInputError, PedexoError
 from pedexo.gait import Manifold
 from pedexo.simulation import simulate
 from pedexo.simulation.controllers import (
-    IOFL,
     PAPER_D,
     PAPER_P,
     Controller,
@@ -23,6 +22,7 @@ from pedexo.simulation.controllers import (
     PhasePD,
     default_controller,
 )
+from pedexo.simulation.iofl import IOFL
 
 from ..conftest import default_gait
 

@@ -24,7 +24,8 @@ from pedexo.simulation import (
     gait_world_trajectory,
     simulate,
 )
-from pedexo.simulation.controllers import IOFL, FeedforwardPD, PhasePD
+from pedexo.simulation.controllers import FeedforwardPD, PhasePD
+from pedexo.simulation.iofl import IOFL
 
 from ..conftest import default_gait
 

@@ -15,7 +15,8 @@ from pedexo.errors import InvalidInputError
 from pedexo.fitting import actuator_friction, actuator_friction_slope
 from pedexo.simulation import SimOptions, simulate
 from pedexo.simulation.closed_loop import ClosedLoop
-from pedexo.simulation.controllers import IOFL, FeedforwardPD, PhasePD
+from pedexo.simulation.controllers import FeedforwardPD, PhasePD
+from pedexo.simulation.iofl import IOFL
 from pedexo.simulation.jacobians import ClosedLoopJacobian, ImpactJacobian
 from pedexo.simulation.stability import jacobian_fd
 

@@ -16,7 +16,8 @@ import pytest
 
 from pedexo.errors import InvalidInputError, OutOfRangeError, SolverError
 from pedexo.simulation import simulate
-from pedexo.simulation.controllers import IOFL, FeedforwardPD, PhasePD
+from pedexo.simulation.controllers import FeedforwardPD, PhasePD
+from pedexo.simulation.iofl import IOFL
 from pedexo.simulation.stability import (
     fixed_point,
     jacobian_fd,
