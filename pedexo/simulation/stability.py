@@ -310,6 +310,7 @@ def poincare_analysis(
     sensitivity: dict[str, Any] = {}
     if exact:
         exact_map = _ExactMap(loop, chart, max_time)
+        steps = (max(SENSITIVITY_STEPS[0], sensitivity_step), sensitivity_step)  # Newton, end
         start = None
         if first is not None:  # Newton starts one warm-up step earlier, whose map is known
             start = (chart.to_z(first[0]), chart.to_z(first[1].x_minus), first)
@@ -320,7 +321,7 @@ def poincare_analysis(
             start=start,
             tol=tol,
             max_iterations=max_iterations,
-            steps=(max(SENSITIVITY_STEPS[0], sensitivity_step), sensitivity_step),
+            steps=steps,
             progress=progress,
         )
         x_plus, impact = loop.impact(chart.to_x(solution.z))
@@ -329,7 +330,7 @@ def poincare_analysis(
             "controller_derivative": exact_map.jac.controller_derivative,
             "jacobian_evaluations": exact_map.jacobians,
             "rhs_jacobians": exact_map.jac.evaluations,
-            "steps": [max(SENSITIVITY_STEPS[0], sensitivity_step), sensitivity_step],
+            "steps": list(steps),
         }
     else:
         if fallback is not None:
