@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import bisect
 import functools
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 import casadi as ca
@@ -47,7 +48,7 @@ def knots(options: GaitOptions) -> np.ndarray:
     return 0.5 * k + 0.25 * (1.0 - np.cos(np.pi * k))
 
 
-class Collocation:
+class Collocation(ABC):
     """A collocation scheme on fixed knots (see the module).
 
     Attributes:
@@ -70,12 +71,13 @@ class Collocation:
         """Number of intervals N."""
         return len(self.h)
 
-    def _points(self) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abstractmethod
+    def _points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(τ (P,), quadrature weights (P,)) of the scheme's points on the knots."""
 
-    def defects(self, k: int, T, q, dq, ddq, u) -> list[Defect]:  # pragma: no cover
+    @abstractmethod
+    def defects(self, k: int, T, q, dq, ddq, u) -> list[Defect]:
         """The constraints of interval k on the point matrices q, dq, ddq (5, P), u (4, P)."""
-        raise NotImplementedError
 
     def torque_profile(self, u: np.ndarray, T: float) -> TorqueProfile:
         """u(t) [N·m] of the step of period T [s] from the torques at the points (P, 4): a
@@ -91,11 +93,11 @@ class Collocation:
         index, basis = self._torque_basis()
         return np.einsum("jc,kjm->kcm", basis, u[index])
 
-    def _torque_basis(self) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
+    @abstractmethod
+    def _torque_basis(self) -> tuple[np.ndarray, np.ndarray]:
         """(point indices (N, n) of each interval's torque polynomial, basis (n, n): row j
         the coefficients, highest power first, of the polynomial that is 1 at the interval's
         j-th of those points and 0 at the others)."""
-        raise NotImplementedError
 
 
 class TorqueProfile:
