@@ -10,6 +10,7 @@ beside the paper's numbers.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,12 +43,18 @@ class ModeResult:
     stability: PoincareResult | None
     mujoco: Simulation | None
 
+    @functools.cached_property
+    def figures(self) -> dict[str, Any]:
+        """The walk's figures (:func:`walk_figures`), computed once for the summary and the
+        table."""
+        return walk_figures(self.simulation, self.stability, self.checked, self.mujoco)
+
     def summary(self) -> dict[str, Any]:
         """JSON-ready figures of the mode."""
         return {
             "name": self.name,
             "gait": self.gait.summary(),
-            "figures": walk_figures(self.simulation, self.stability, self.checked, self.mujoco),
+            "figures": self.figures,
             "simulation": self.simulation.metrics(),
             "stability": self.stability.to_dict() if self.stability is not None else None,
             "mujoco": self.mujoco.metrics() if self.mujoco is not None else None,
@@ -348,10 +355,7 @@ def comparison_table(
                 "",
             ]
         )
-    figures = [
-        walk_figures(m.simulation, m.stability, m.checked, m.mujoco) for m in (paper_mode, default)
-    ]
-    rows += _section6_rows(figures, is8)
+    rows += _section6_rows([paper_mode.figures, default.figures], is8)
     return format_table(
         ["quantity", "paper", "pedexo paper mode", "pedexo default", "note"],
         rows,
