@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 import pedexo
-from pedexo.dynamics import BipedCasadi, PinnedDynamics
+from pedexo.dynamics import BipedCasadi, PinnedDynamics, point_contacts
 
 Case = tuple[str, Callable[[], object], str]
 
@@ -101,12 +101,33 @@ def dynamics_cases() -> list[Case]:
 
     rooted = model.rooted  # the pinned model as a Pinocchio chain from the stance foot
     th, dth = rooted.T @ q, rooted.T @ dq
+    mimic_data = rooted.pinned_model.createData()
+    landing, landing_datas = point_contacts(m, d, [model.swing_foot_frame])
+    free_data = rooted.free_model.createData()
+    free_q, free_v = np.r_[0.0, 0.0, th], np.r_[0.0, 0.0, dth]
+    swing = rooted.free_model.getFrameId("swing_foot")
+    free_landing, free_datas = point_contacts(rooted.free_model, free_data, [swing])
+
+    def raw_impact():
+        """What the impact's result takes from raw calls on the extended model: the stance
+        foot's Jacobian (to extend q̇), the impulse dynamics, the trailing foot's velocity."""
+        J = pin.computeFrameJacobian(m, d, qp, foot, lwa)
+        vp[0:2] = -J[0:3:2][:, cols] @ dq
+        v = pin.impulseDynamics(m, d, qp, vp, landing, landing_datas, 0.0, prox)
+        force = landing_datas[0].contact_force.linear
+        return v, force, pin.getFrameJacobian(m, d, foot, lwa)[0:3:2] @ v
+
     return [
         ("dynamics: M(q)", lambda: model.M(q), "<= 2x peer"),
         ("  peer: pin.crba (extended 7 x 7)", lambda: pin.crba(m, d, qp), ""),
         (
             "  peer: pin.crba (stance-rooted chain: M in theta = T q)",
             lambda: pin.crba(rooted.model, rooted.data, th),
+            "",
+        ),
+        (
+            "  peer: pin.crba (stance-rooted mimic chain: M in q, WORLD)",
+            lambda: pin.crba(rooted.pinned_model, mimic_data, q, pin.Convention.WORLD),
             "",
         ),
         ("  peer: the same pinned M from raw calls (projection)", projected_M, ""),
@@ -132,10 +153,20 @@ def dynamics_cases() -> list[Case]:
         ("  peer: pin.aba (extended, no contact)", lambda: pin.aba(m, d, qp, vp, tau), ""),
         ("dynamics: impact", lambda: model.impact(q, dq), "<= 2x peer"),
         (
-            "  peer: pin.impulseDynamics (landing foot)",
+            "  peer: pin.impulseDynamics (extended model, landing foot)",
+            lambda: pin.impulseDynamics(m, d, qp, vp, landing, landing_datas, 0.0, prox),
+            "",
+        ),
+        (
+            "  peer: pin.impulseDynamics (free chain rooted at the stance foot)",
             lambda: pin.impulseDynamics(
-                m, d, qp, vp, model._contacts, model._contact_datas, 0.0, model._prox
+                rooted.free_model, free_data, free_q, free_v, free_landing, free_datas, 0.0, prox
             ),
+            "",
+        ),
+        (
+            "  peer: the same impact from raw calls (Jacobian, impulse, trailing foot)",
+            raw_impact,
             "",
         ),
         ("dynamics: free_foot_acceleration", lambda: model.free_foot_acceleration(q, dq, u), ""),

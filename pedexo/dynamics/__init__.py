@@ -15,9 +15,10 @@ Input: URDF text from :mod:`pedexo.fitting`. Output: a :class:`BipedModel`.
 
 from __future__ import annotations
 
-from .biped import BipedModel, Impact, point_contacts, sagittal_model
+from .biped import BipedModel, Impact, sagittal_model
 from .casadi_rbd import CasadiDynamics
 from .casadi_twin import BipedCasadi
+from .contacts import point_contacts
 from .pinned import PhaseTorque, PinnedDynamics
 from .rooted import StanceRootedModel
 

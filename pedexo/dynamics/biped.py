@@ -18,7 +18,6 @@ variation, impulse dynamics) on the model built from the URDF.
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,33 +40,10 @@ from ..fitting import Child, FrameFit, build_urdf
 from .rocker import contact_point_jacobian, foot_radius, inelastic_impact
 from .rooted import StanceRootedModel
 
-__all__ = ["BipedModel", "Impact", "point_contacts", "sagittal_model"]
+__all__ = ["BipedModel", "Impact", "sagittal_model"]
 
 
 _XZ = slice(0, 3, 2)  # rows x and z of a 6-row Jacobian, components x and z of a 3-vector
-
-
-def point_contacts(
-    model: pin.Model, data: pin.Data, frames: Sequence[int]
-) -> tuple[pin.StdVec_RigidConstraintModel, pin.StdVec_RigidConstraintData]:
-    """3-D point contacts at ``model``'s frames ``frames`` (LOCAL_WORLD_ALIGNED) and their
-    data, initialized on ``data`` for ``pin.constraintDynamics`` and ``pin.impulseDynamics``
-    (a point foot on the ground: the stance foot, a landing foot)."""
-    contacts = pin.StdVec_RigidConstraintModel()
-    contact_datas = pin.StdVec_RigidConstraintData()
-    for frame_id in frames:
-        frame = model.frames[frame_id]
-        contact = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_3D,
-            model,
-            frame.parentJoint,
-            frame.placement,
-            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
-        )
-        contacts.append(contact)
-        contact_datas.append(contact.createData())
-    pin.initConstraintDynamics(model, data, contacts, contact_datas)
-    return contacts, contact_datas
 
 
 def sagittal_model(urdf: str) -> pin.Model:
@@ -192,7 +168,6 @@ class BipedModel:
         self.rooted = None if self.foot_radius else StanceRootedModel(model, stance_leg)
         """The pinned model as a chain rooted at the stance foot (point feet; ``None`` for
         rocker feet): M, C, G and the forward dynamics in one Pinocchio call each."""
-        self._impulse_setup(pin)
 
     # -- construction -------------------------------------------------------------------
     def __getstate__(self) -> dict[str, object]:
@@ -269,12 +244,6 @@ class BipedModel:
             J = pin.getFrameJacobian(model, data, frame, self._lwa)
             out.append(np.array(J[4, self._qcols], dtype=float))
         return out[0], out[1]
-
-    def _impulse_setup(self, pin) -> None:
-        self._contacts, self._contact_datas = point_contacts(
-            self.model, self.data, [self._swing_foot]
-        )
-        self._prox = pin.ProximalSettings(1e-12, 1e-12, 1)
 
     # -- coordinate maps ----------------------------------------------------------------
     def _to_pin(self, x: np.ndarray) -> np.ndarray:
@@ -382,9 +351,9 @@ class BipedModel:
 
     def C(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Coriolis matrix C(q, dq) (5 × 5) of the pinned model; Ṁ − 2C is skew-symmetric."""
-        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
         if self.rooted is not None:
             return self.rooted.C(q, dq)
+        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
         pin, model, data = self._pin, self.model, self.data
         self._qz[self._qcols] = q
         # J and J̇ of the stance foot in one pass: neither depends on the hip position or on
@@ -574,35 +543,40 @@ class BipedModel:
         """The impact map: swing foot lands, velocities jump, legs are relabelled.
 
         Solves equation (12), a perfectly inelastic contact at the landing foot, then applies
-        Δ_q: point feet with Pinocchio's impulse dynamics, rocker feet with the KKT system of
+        Δ_q: point feet with Pinocchio's impulse dynamics on the chain rooted at the stance
+        foot (:meth:`StanceRootedModel.impact`), rocker feet with the KKT system of
         the arc's material contact point (:mod:`pedexo.dynamics.rocker`). ``friction`` is μ of
         the validity test.
         """
         q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
-        Jphi = self._prepare(q)
-        if self.foot_radius:
-            J_landing = self.contact_point_jacobian(self._swing_foot, self.swing_pitch_gradient)
-            dqe_plus, impulse = inelastic_impact(self._mass_matrix_pin(), J_landing, Jphi @ dq)
-            J_trailing = self.contact_point_jacobian(self._stance_foot, self.stance_pitch_gradient)
-        else:
-            dq_after = self._pin.impulseDynamics(
-                self.model,
-                self.data,
-                self._qz,
-                self._to_pin(Jphi @ dq),
-                self._contacts,
-                self._contact_datas,
-                0.0,
-                self._prox,
+        if self.rooted is not None:
+            dq_plus, trailing, impulse, root_velocity = self.rooted.impact(q, dq)
+            return self._impact_result(
+                q, dq_plus, impulse, np.concatenate([root_velocity, dq_plus]), trailing, friction
             )
-            force = self._contact_datas[0].contact_force.linear
-            impulse = np.array([force[0], force[2]])
-            dqe_plus = self._from_pin(np.array(dq_after))
-            J_trailing = self._frame_jacobian(self._stance_foot)
-        trailing = J_trailing @ dqe_plus
+        # rocker feet: the KKT system of the arc's material contact point
+        Jphi = self._prepare(q)
+        J_landing = self.contact_point_jacobian(self._swing_foot, self.swing_pitch_gradient)
+        dqe_plus, impulse = inelastic_impact(self._mass_matrix_pin(), J_landing, Jphi @ dq)
+        J_trailing = self.contact_point_jacobian(self._stance_foot, self.stance_pitch_gradient)
+        return self._impact_result(
+            q, dqe_plus[2:], impulse, dqe_plus, J_trailing @ dqe_plus, friction
+        )
+
+    def _impact_result(
+        self,
+        q: np.ndarray,
+        dq_plus: np.ndarray,
+        impulse: np.ndarray,
+        dqe_plus: np.ndarray,
+        trailing: np.ndarray,
+        friction: float,
+    ) -> Impact:
+        """The :class:`Impact` of a landing: relabels the state and checks the conditions."""
+        index = self._relabel_index
         return Impact(
-            q=self.relabel(q),
-            dq=self.relabel(dqe_plus[2:]),
+            q=q[index],
+            dq=dq_plus[index],
             impulse=impulse,
             dq_extended=dqe_plus,
             trailing_foot_velocity=trailing,

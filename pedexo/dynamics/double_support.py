@@ -40,8 +40,9 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .biped import BipedModel, point_contacts
+from .biped import BipedModel
 from .casadi_twin import BipedCasadi
+from .contacts import point_contacts
 
 __all__ = ["DoubleSupportCasadi", "DoubleSupportModel"]
 

@@ -20,7 +20,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from .biped import BipedModel, point_contacts
+from .biped import BipedModel
+from .contacts import point_contacts
 
 __all__ = ["PhaseTorque", "PinnedDynamics"]
 

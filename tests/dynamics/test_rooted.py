@@ -46,6 +46,21 @@ def test_inertia_is_the_extended_models_kinetic_energy(leg):
         assert dq @ model.M(q) @ dq == pytest.approx(dqe @ model.M_e(qe) @ dqe, rel=1e-12)
 
 
+@pytest.mark.parametrize("armature", [0.0, 0.02])
+def test_pinned_chain_agrees_with_the_rooted_chain_over_repeated_calls(armature):
+    """M and G of the mimic chain (q as its configuration) equal Tᵀ M_r(Tq) T and Tᵀ G_r(Tq)
+    of the plain rooted chain, call after call on the same data (Pinocchio 4.1.0's default
+    CRBA convention drifts from the second call on a mimic chain)."""
+    rooted = biped("left", armature).rooted
+    T = rooted.T
+    for q, dq, _ in states(40, seed=3):
+        Mr = pin.crba(rooted.model, rooted.model.createData(), T @ q)
+        Gr = pin.computeGeneralizedGravity(rooted.model, rooted.model.createData(), T @ q)
+        assert np.allclose(rooted.M(q), T.T @ Mr @ T, atol=1e-12)
+        assert np.allclose(rooted.G(q), T.T @ Gr, atol=1e-10)
+        rooted.C(q, dq)  # other calls on the model in between
+
+
 @LEGS
 def test_coriolis_by_christoffel_identities(leg):
     """C q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q and Ṁ = C + Cᵀ, with M's derivatives by central

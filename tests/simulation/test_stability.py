@@ -297,9 +297,13 @@ def test_exact_poincare_jacobian_matches_central_differences_of_the_map(mode):
 @pytest.mark.parametrize("mode", ["default"])
 def test_exact_and_finite_difference_methods_agree(mode):
     """The finite-difference method (its own Newton from a point 5e-6 off the exact fixed
-    point, on the hybrid loop's map at rtol 1e-8, δ = 1e-4) finds the same fixed point to its
+    point, on the hybrid loop's map at rtol 1e-8, δ = 1e-3) finds the same fixed point to its
     tolerance (1e-5) and the same spectral radius to its own accuracy: its eigenvalues move
-    by 5e-4 with the tolerances (see poincare_analysis), the exact ones by < 1e-5."""
+    by 5e-4 with the tolerances (see poincare_analysis), the exact ones by < 1e-5.
+
+    δ = 1e-3, not 1e-4: the integrator's step-size choices make the differences' noise
+    ~rtol/δ. With δ = 1e-4 the complex pair moved by 6e-3 when the impact map changed by
+    1e-13 (a new implementation), against 7e-5 at rtol 1e-9 (ten times slower)."""
     exact = _exact(mode)
     gait, law, options = _MODES[mode]()
     x0 = exact.fixed_point + 5e-6 * np.r_[np.zeros(5), np.ones(5)]
@@ -311,16 +315,15 @@ def test_exact_and_finite_difference_methods_agree(mode):
         method="fd",
         rtol=1e-8,
         atol=1e-10,
-        delta=1e-4,
+        delta=1e-3,
         **options,
     )
     assert fd.method == "fd" and fd.chart_index == exact.chart_index
     np.testing.assert_allclose(fd.fixed_point, exact.fixed_point, atol=1e-5)
     assert fd.spectral_radius == pytest.approx(exact.spectral_radius, abs=1e-3)
     assert fd.step_period == pytest.approx(exact.step_period, abs=1e-6)
-    # the complex pair after it moves by ≈ 3e-3 with the difference step (rtol 1e-9:
-    # 0.0453+0.1504j, 0.0448+0.1498j, 0.0442+0.1479j at δ = 1e-4, 3e-5, 1e-5); the small
-    # eigenvalues of the differences are their noise
+    # the complex pair after it is 2e-3 off at δ = 1e-3 (the differences' truncation error);
+    # the small eigenvalues of the differences are their noise
     np.testing.assert_allclose(fd.eigenvalues[:3], exact.eigenvalues[:3], atol=6e-3)
     assert exact.map_evaluations < fd.map_evaluations / 4
 
