@@ -52,6 +52,7 @@ if TYPE_CHECKING:  # the names below load on first use (see __getattr__)
         NormativeOptions,
         ReferenceGait,
         compare_to_normative,
+        normative_torque_weights,
         optimize_gait,
         reference_gait,
     )
@@ -106,6 +107,7 @@ _STAGES: dict[str, tuple[str, ...]] = {
         "ReferenceGait",
         "Spatiotemporal",
         "compare_to_normative",
+        "normative_torque_weights",
         "optimize_gait",
         "reference_gait",
         "spatiotemporal",
@@ -197,6 +199,7 @@ __all__ = [
     "export_html",
     "fit_exoskeleton",
     "library",
+    "normative_torque_weights",
     "optimize_gait",
     "play",
     "poincare_analysis",

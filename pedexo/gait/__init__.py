@@ -19,6 +19,7 @@ Input: a :class:`~pedexo.BipedModel` and a :class:`~pedexo.Child`. Output: a :cl
 
 from __future__ import annotations
 
+from .budget import normative_torque_weights
 from .gait import Gait
 from .manifold import Manifold
 from .normative import NormativeComparison, NormativeOptions, compare_to_normative
@@ -41,6 +42,7 @@ __all__ = [
     "ReferenceGait",
     "Spatiotemporal",
     "compare_to_normative",
+    "normative_torque_weights",
     "optimize_gait",
     "reference_gait",
     "spatiotemporal",

@@ -24,7 +24,7 @@ from scipy.integrate import trapezoid
 from ..fitting import actuator
 from .schwartz import schwartz_curve
 
-__all__ = ["MotorBudget", "assistance_share", "normative_moments"]
+__all__ = ["MotorBudget", "assistance_share", "normative_moments", "normative_torque_weights"]
 
 _MOMENTS = {"hip": "Hip Ext/Flexion", "knee": "Knee Ext/Flexion"}
 
@@ -64,6 +64,21 @@ def normative_moments(speed: str = "Free") -> dict[str, dict[str, float]]:
                 "rms": float(np.sqrt(trapezoid(m**2, c) / (c[-1] - c[0]))),
             }
     return {k: out[k] for k in ("stance_hip", "stance_knee", "swing_hip", "swing_knee")}
+
+
+def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, float]:
+    """``GaitOptions.torque_weights`` w_i = (1 N·m/kg ÷ p_i)² from the normative peak moments
+    p_i [N·m/kg] of stance hip, stance knee, swing hip and swing knee
+    (:func:`normative_moments`): the torque term ρ T Σ_i w_i |u_i|² then counts each joint's
+    torque in units of its normative peak, so that a joint a child loads lightly (the swing
+    knee, 0.26 N·m/kg at free speed) costs as much at its peak as the stance hip at its own
+    (0.73 N·m/kg). Free speed: (1.90, 7.44, 2.56, 14.7) [-]."""
+    peaks = normative_moments(speed)
+    w = [
+        1.0 / peaks[k]["peak"] ** 2
+        for k in ("stance_hip", "stance_knee", "swing_hip", "swing_knee")
+    ]
+    return (w[0], w[1], w[2], w[3])
 
 
 def assistance_share(

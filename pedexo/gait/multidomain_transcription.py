@@ -243,10 +243,11 @@ class MultiDomainTranscription:
         self.f = f
         sqrt_w = ca.DM(np.sqrt(np.asarray(o.weights, float)))
         rho = o.torque_regularization
+        torque_w = ca.DM(np.asarray(o.torque_weights, float))
 
         def integrand(qa, ref, U, scale=1.0):
             err = qa - ca.DM(ref.T)
-            return scale * ca.sum1(sqrt_w * err**2) + rho * ca.sum1(U**2)  # (1, P)
+            return scale * ca.sum1(sqrt_w * err**2) + rho * ca.sum1(torque_w * U**2)  # (1, P)
 
         J = Td * ca.mtimes(
             integrand(qd[1:5, :], self.reference_ds, ud, options.ds_tracking_weight), wd.T

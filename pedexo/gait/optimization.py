@@ -20,9 +20,10 @@ pushing impulse inside the design cone, a gentle touchdown and the trailing foot
 
 Objective (17): ``T Σ_i e_iᵀ √W e_i`` over the collocation points, with e_i the difference of
 the actuated joints (stance hip, stance knee, swing hip, swing knee) to the reference gait, plus
-a torque penalty ``ρ T Σ_i |u_i|²`` (ρ = ``torque_regularization`` [rad²/(N·m)²]). (17) alone
-is ill-posed (its optimum has torques of thousands of N·m); ρ trades tracking for torque and
-moves the step period and the active bounds (see ``GaitOptions.torque_regularization``).
+a torque penalty ``ρ T Σ_i w_i |u_i|²`` (ρ = ``torque_regularization`` [rad²/(N·m)²], the w_i
+``torque_weights``). (17) alone is ill-posed (its optimum has torques of thousands of N·m); ρ
+trades tracking for torque and moves the step period and the active bounds (see
+``GaitOptions.torque_regularization``).
 
 :func:`optimize_gait` solves this NLP through :class:`~pedexo.gait.problem.GaitProblem`, which
 builds it once per problem structure with the child as CasADi parameters
@@ -202,7 +203,8 @@ class Transcription:
         quadrature = scheme.weights * (P / scheme.weights.sum())  # the plain sum of (17)
         weights = ca.DM(quadrature).T  # (1, P) on a uniform mesh
         tracking = ca.sum1(ca.sum2(ca.mtimes(ca.DM(sqrt_w), weights) * err**2))
-        effort = ca.sum1(ca.sum2(ca.mtimes(ca.DM.ones(4, 1), weights) * u**2))
+        torque_w = ca.DM(np.asarray(options.torque_weights, dtype=float))
+        effort = ca.sum1(ca.sum2(ca.mtimes(torque_w, weights) * u**2))
         self.objective = T * (tracking + options.torque_regularization * effort)
 
         # Variable bounds.

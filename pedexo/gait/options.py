@@ -38,6 +38,12 @@ class GaitOptions:
             defaults ρ = 1e-6 / 1e-5 / 1e-4 / 1e-3 give RMS errors to the reference of about
             2 / 3.5 / 5 / 7.5 deg (mean of the 4 joints) at peak torques of about 250 / 110
             / 95 / 85 N·m (``scripts/rho_table.py``).
+        torque_weights: w_i of the torque term, ``ρ T Σ_i w_i |u_i|²``, for stance hip,
+            stance knee, swing hip, swing knee [-]. Equal weights (the default) spend the
+            torque where it is cheapest in N·m, which loads the knees 3–4× their normative
+            peaks; :func:`~pedexo.gait.normative.normative_torque_weights` weighs each joint
+            by its normative peak moment, so that the optimum spreads the load as a child
+            does.
         friction: friction coefficient μ of the ground, for the result's checks; the NLP's
             cones use ``design_friction``.
         design_friction: μ_d of the NLP's friction cones, ``|F_T| ≤ μ_d F_N`` at every
@@ -89,6 +95,7 @@ class GaitOptions:
     method: str = "radau"
     weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     torque_regularization: float = 1e-4
+    torque_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     friction: float = DEFAULT_GROUND_FRICTION
     design_friction: float | None = 0.4
     min_normal_force_fraction: float = 0.2
@@ -123,6 +130,7 @@ class GaitOptions:
         _check_integer("degree", self.degree, 1, 9)
         _check_integer("nodes", self.nodes, 4, 400)
         _check_numbers("weights", self.weights, 4, 0.0, 1e6, "")
+        _check_numbers("torque_weights", self.torque_weights, 4, 0.0, 1e6, "")
         self._check_friction()
         self._check_normal_force_fractions()
         if self.max_touchdown_velocity is not None:

@@ -160,7 +160,8 @@ class ParametricTranscription:
         weights = ca.DM(quadrature).T
         err = q[1:5, :] - ref
         tracking = ca.sum1(ca.sum2(ca.mtimes(ca.DM(sqrt_w), weights) * err**2))
-        effort = ca.sum1(ca.sum2(ca.mtimes(ca.DM.ones(4, 1), weights) * u**2))
+        torque_w = ca.DM(np.asarray(options.torque_weights, dtype=float))
+        effort = ca.sum1(ca.sum2(ca.mtimes(torque_w, weights) * u**2))
         f_sym = T * (tracking + options.torque_regularization * effort)
         lam_f, lam_def = ca.SX.sym("lam_f"), ca.SX.sym("lam_def", ndef)
         lin = ca.Function("defects_objective", [xs, ref], [g_def, f_sym])

@@ -28,6 +28,8 @@ NAN, INF = math.nan, math.inf
         ({"min_phase_rate": 0.0}, OutOfRangeError, ["min_phase_rate = 0"]),
         ({"weights": (1.0, 1.0, 1.0, NAN)}, OutOfRangeError, ["weights[3] = nan"]),
         ({"weights": (1.0, 1.0, 1.0, INF)}, OutOfRangeError, ["weights[3] = inf"]),
+        ({"torque_weights": (1.0, -1.0, 1.0, 1.0)}, OutOfRangeError, ["torque_weights[1] = -1"]),
+        ({"torque_weights": (1.0, 1.0)}, InvalidInputError, ["torque_weights", "4 numbers"]),
         ({"weights": "1111"}, InvalidInputError, ["weights", "4 numbers"]),
         ({"max_iter": 0}, OutOfRangeError, ["max_iter = 0", "[1, 100000]"]),
         ({"max_iter": 2.5}, InvalidInputError, ["max_iter", "an integer"]),
