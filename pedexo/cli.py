@@ -150,12 +150,13 @@ def _check_suffix(path: str, suffix: str, what: str) -> None:
         raise InvalidInputError(what, path, f"a file name ending in {suffix} (the format written)")
 
 
-def _add_foot_arguments(p: argparse.ArgumentParser) -> None:
+def _add_foot_arguments(p: argparse.ArgumentParser, device: bool = False) -> None:
     p.add_argument(
         "--foot",
         choices=("point", "rocker"),
-        default="point",
-        help="point: the paper's point feet (default); rocker: circular-arc feet that roll",
+        default=None if device else "point",
+        help="point: the paper's point feet (default; rocker with --device); rocker: "
+        "circular-arc feet that roll",
     )
     p.add_argument(
         "--rocker-radius",
@@ -216,17 +217,19 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     options = options_from(args, GaitOptions, file_values)
     if args.verbose:
         options["verbose"] = True
-    GaitOptions.from_overrides(options)  # bad options fail before the work
+    # bad options fail before the work
+    chosen = GaitOptions.device(**options) if args.device else GaitOptions.from_overrides(options)
     reference_gait(args.speed)  # an unknown speed group too
     child, fit = _child_and_fit(args)
-    model = BipedModel.from_child(child, fit, foot=args.foot, rocker_radius=args.rocker_radius)
+    foot = args.foot or ("rocker" if args.device else "point")
+    model = BipedModel.from_child(child, fit, foot=foot, rocker_radius=args.rocker_radius)
     out.say(f"optimizing one step of {child.describe()}; {fit.describe()}")
     out.say(f"{'iter':>4s}  {'objective':>12s}  {'infeasibility':>13s}")
 
     def progress(iteration: int, objective: float, violation: float) -> None:
         out.say(f"{iteration:4d}  {objective:12.6g}  {violation:13.3e}")
 
-    gait = optimize_gait(model, child, args.speed, fit=fit, progress=progress, **options)
+    gait = optimize_gait(model, child, args.speed, fit=fit, progress=progress, options=chosen)
     if target == "-":
         sys.stdout.write(json.dumps(jsonable(gait.to_dict()), indent=1, allow_nan=False) + "\n")
         out.say(gait_results_table(gait))
@@ -408,7 +411,14 @@ def build_parser() -> argparse.ArgumentParser:
         default="Free",
         help="reference speed group: 'Very Slow', Slow, Free (default), Fast, 'Very Fast'",
     )
-    _add_foot_arguments(p)
+    _add_foot_arguments(p, device=True)
+    p.add_argument(
+        "--device",
+        action="store_true",
+        help="the device-mode candidate (GaitOptions.device()): rocker feet, the torque term "
+        "weighted by the normative moments, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; "
+        "flags given override it",
+    )
     add_dataclass_flags(p, GaitOptions, "gait options (GaitOptions)", skip=("verbose",))
     with_options_file(p)
     with_json(p)

@@ -9,8 +9,9 @@ Per age (6, 8, 11 by default) and per configuration:
 * ``rocker-gentle``: the same with |u| ≤ 30 N·m and a gentler touchdown (|v_x| ≤ 0.5,
   −v_z ≤ 0.25 m/s), which brings the MuJoCo period back to the rigid one;
 * ``device``: rocker feet with the torque term weighted by the normative peak moments
-  (``torque_weights=normative_torque_weights()``) and F_N ≤ 1.2 m g (the model's weight,
-  child and exoskeleton): the candidate device mode of the feet issue.
+  (``torque_weights=normative_torque_weights()``), F_N ≤ 1.2 m g (the model's weight, child
+  and exoskeleton) and a no-lift-off margin of 2 m/s² (``GaitOptions.device()``):
+  the candidate device mode of the feet issue.
 
 Printed: optimization time; peak and RMS torques and peak / normative peak (Schwartz, stance =
 first half of the cycle, swing = second half); the rigid gait's normal-force range and impact
@@ -26,18 +27,14 @@ Run: ``.venv/bin/python scripts/rocker_feet.py [ages=6,8,11] [configs=point,rock
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 
 import numpy as np
 
 import pedexo
-from pedexo.gait.budget import (
-    MotorBudget,
-    assistance_share,
-    normative_moments,
-    normative_torque_weights,
-)
+from pedexo.gait.budget import MotorBudget, assistance_share, normative_moments
 
 CONFIGS = {
     "point": ("point", {}),
@@ -46,10 +43,7 @@ CONFIGS = {
         "rocker",
         {"min_liftoff_margin": 6.0, "torque_limit": 30.0, "max_touchdown_velocity": (0.5, 0.25)},
     ),
-    "device": (
-        "rocker",
-        {"torque_weights": normative_torque_weights(), "max_normal_force_fraction": 1.2},
-    ),
+    "device": ("rocker", dataclasses.asdict(pedexo.GaitOptions.device())),
 }
 JOINTS = ("stance_hip", "stance_knee", "swing_hip", "swing_knee")
 

@@ -125,6 +125,20 @@ def test_optimize_writes_a_gait_and_prints_results(tmp_path):
     assert 0.41 < gait.step_period < 0.54
 
 
+def test_optimize_device_takes_rocker_feet_and_the_device_options(tmp_path):
+    """``--device``: rocker feet and GaitOptions.device(), a flag given overriding it."""
+    from pedexo.gait import Gait, normative_torque_weights
+
+    out = tmp_path / "device.json"
+    result = run("optimize", "--device", "--max-normal-force-fraction", "1.3", "-q", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    gait = Gait.load(out)
+    assert gait.model.foot_radius > 0
+    assert tuple(gait.options["torque_weights"]) == pytest.approx(normative_torque_weights())
+    assert gait.options["max_normal_force_fraction"] == 1.3
+    assert gait.options["min_liftoff_margin"] == 2.0
+
+
 def test_optimize_failure_one_line_no_file(tmp_path):
     out = tmp_path / "gait.json"
     result = run("optimize", "--age", "8", "--max-iter", "3", "-o", str(out))

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..conventions import DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError
+from .budget import normative_torque_weights
 
 __all__ = ["METHODS", "GaitOptions"]
 
@@ -239,6 +240,24 @@ class GaitOptions:
             "min_liftoff_margin": None,
         }
         return cls.from_overrides({**paper, **overrides})
+
+    @classmethod
+    def device(cls, **overrides: Any) -> GaitOptions:
+        """The options of the device-mode candidate (the feet issue; use with rocker feet,
+        ``BipedModel.from_child(child, foot="rocker")``): the torque term weighted by the
+        normative peak moments (:func:`~pedexo.gait.budget.normative_torque_weights`), the
+        stance normal force at most 1.2 m g (m the model's mass, child and exoskeleton), and a
+        no-lift-off margin of 2 m/s² (at 1 m/s² the stance rocker of a 6-year-old lifts off
+        in MuJoCo just before the touchdown; a larger margin costs stance-hip torque). At
+        ages 6 and 8 its peak hip and knee moments are within 1.5× the normative peaks and
+        its vertical ground force within 1.4 times the child's weight, not at age 11
+        (``scripts/rocker_feet.py configs=device``)."""
+        device = {
+            "torque_weights": normative_torque_weights(),
+            "max_normal_force_fraction": 1.2,
+            "min_liftoff_margin": 2.0,
+        }
+        return cls.from_overrides({**device, **overrides})
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> GaitOptions:
