@@ -340,7 +340,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     out = Output(args)
-    result = reproduce(args.age, args.out, progress=out.say)
+    result = reproduce(args.age, args.out, progress=out.say, device=args.device)
     out.result(result.table, result.summary)
     out.say(f"results in {result.out}/ ({sum(result.timings.values()):.1f} s)")
     return 0
@@ -520,6 +520,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--age", type=number, default=8.0, help="[yr], 6-11 (default 8)")
     p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument(
+        "--device",
+        action="store_true",
+        help="also the device-mode candidate (rocker feet, GaitOptions.device()) as a third column",
+    )
     with_json(p)
     p.set_defaults(run=_cmd_reproduce)
     return parser

@@ -319,14 +319,17 @@ def comparison_table(
     targets: Spatiotemporal,
     paper_mode: ModeResult,
     default: ModeResult,
+    device: ModeResult | None = None,
 ) -> str:
-    """One table: the paper's numbers beside pedexo's paper mode and pedexo's default (blank
-    paper cell: not reported)."""
+    """One table: the paper's numbers beside pedexo's paper mode, pedexo's default and, when
+    given, the device-mode candidate (blank paper cell: not reported)."""
+    modes = [paper_mode, default] + ([device] if device is not None else [])
+    width = len(modes)
     rows: list[list[object]] = []
     is8 = is_paper_child(child.to_dict())
     if is8:
         ours2 = {"HAT": child.hat, "Thigh": child.thigh, "Shank": child.shank}
-        rows += _segments_rows("Table 2", PAPER["table2"], ours2, 2)
+        rows += _segments_rows("Table 2", PAPER["table2"], ours2, width)
     t5 = PAPER["table5"].get(child.age) if child.from_census else None
     for i, (name, mean, sd) in enumerate(
         (
@@ -336,8 +339,8 @@ def comparison_table(
         )
     ):
         paper = t5[i] if t5 else (None, None)
-        rows.append([f"Table 5 {name}", paper[0], mean, mean, _diff(mean, paper[0])])
-        rows.append([f"Table 5 {name} SD", paper[1], sd, sd, _diff(sd, paper[1])])
+        rows.append([f"Table 5 {name}", paper[0], *[mean] * width, _diff(mean, paper[0])])
+        rows.append([f"Table 5 {name} SD", paper[1], *[sd] * width, _diff(sd, paper[1])])
     if is8:
         links = combined_links(child, fit_paper)
         ours6 = {
@@ -345,21 +348,22 @@ def comparison_table(
             "Thigh": links["thigh"],
             "Shank": links["shank"],
         }
-        rows += _segments_rows("Table 6", PAPER["table6"], ours6, 2)
-        rows.append(
-            [
-                "  (Table 6 thigh mass 4.60 contradicts Tables 2 + 4 = 4.404 kg)",
-                None,
-                None,
-                None,
-                "",
-            ]
-        )
-    rows += _section6_rows([paper_mode.figures, default.figures], is8)
+        rows += _segments_rows("Table 6", PAPER["table6"], ours6, width)
+        note = "  (Table 6 thigh mass 4.60 contradicts Tables 2 + 4 = 4.404 kg)"
+        rows.append([note, None, *[None] * width, ""])
+    rows += _section6_rows([mode.figures for mode in modes], is8)
+    device_note = (
+        "; pedexo device (candidate): rocker feet, GaitOptions.device(), feedforward + PD"
+        if device is not None
+        else ""
+    )
     return format_table(
-        ["quantity", "paper", "pedexo paper mode", "pedexo default", "note"],
+        ["quantity", "paper", "pedexo paper mode", "pedexo default"]
+        + (["pedexo device (candidate)"] if device is not None else [])
+        + ["note"],
         rows,
         f"pedexo reproduce: {child.describe()}\n"
         "paper mode: the paper's constraints and PD law (18), simulated without contact checks as "
-        "in the paper; pedexo default: contact-valid gait, feedforward + PD, every check on",
+        "in the paper; pedexo default: contact-valid gait, feedforward + PD, every check on"
+        + device_note,
     )

@@ -37,8 +37,12 @@ from .reproduce_modes import (
     InlineRunner,
     Runner,
     WorkerRunner,
+    default_law,
     default_mode,
+    device_mode,
+    mujoco_walk,
     paper_mode,
+    save_plots,
 )
 from .simulation import PoincareResult, Simulation
 
@@ -53,6 +57,7 @@ class ReproduceResult:
     files: dict[str, Path] = field(default_factory=dict)
     paper: ModeResult | None = None
     default: ModeResult | None = None
+    device: ModeResult | None = None
     table: str = ""
     summary: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
@@ -83,15 +88,18 @@ def reproduce(
     stability: bool = True,
     mujoco: bool = True,
     parallel: bool | None = None,
+    device: bool = False,
 ) -> ReproduceResult:
     """Run the whole pipeline for the average child of ``age`` in both modes; write every result.
 
     The exoskeleton is set as in the paper's Tables 4 and 6 (thigh length = the child's thigh
     length); the nearest hole of the real frame is reported beside it. ``mujoco``: also walk
     pedexo's default in MuJoCo (skipped, with a note, when MuJoCo is not installed).
-    ``parallel``: compute paper mode in a second process while this one computes the default
-    (``None``: when this process may use two or more cores); the results are the same either
-    way, the progress lines of both modes then come when both are done.
+    ``parallel``: compute paper mode and the default's plots in a second process while this
+    one computes the default (``None``: when this process may use two or more cores); the
+    results are the same either way, paper mode's progress lines then come at the end.
+    ``device``: also the device-mode candidate (rocker feet, ``GaitOptions.device()``) as a
+    third column, computed after paper mode (its files carry ``_device``).
 
     Files in ``out``: ``child<age>.urdf``; ``gait<age>.json``, ``sim<age>.npz`` (pedexo's
     default), ``gait<age>_paper.json``, ``sim<age>_paper.npz`` (paper mode);
@@ -106,7 +114,7 @@ def reproduce(
     with StagedFolder(out) as stage:
         if parallel is None:
             parallel = cpus() >= 2
-        modes = {"stability": stability, "mujoco": mujoco, "parallel": parallel}
+        modes = {"stability": stability, "mujoco": mujoco, "parallel": parallel, "device": device}
         result = _run(child, age, stage.path, progress, html, plots, modes)
         stage.commit({"age": age, "speed": "Free", "frame": "paper's configuration"}, __version__)
     result.out = stage.target
@@ -124,7 +132,8 @@ def _run(
     modes: dict[str, bool],
 ) -> ReproduceResult:
     """The pipeline, writing into ``folder`` (the staging folder of :func:`reproduce`);
-    ``modes``: the ``stability``, ``mujoco`` and ``parallel`` flags of :func:`reproduce`."""
+    ``modes``: the ``stability``, ``mujoco``, ``parallel`` and ``device`` flags of
+    :func:`reproduce`."""
     result = ReproduceResult(out=folder)
     tag = f"{age:g}".replace(".", "_")
     clock = time.perf_counter()
@@ -152,12 +161,13 @@ def _run(
     paper, default = result.paper, result.default
     assert paper is not None and default is not None  # _modes sets both
     targets = spatiotemporal(child.leg_length, "Free")
-    result.table = comparison_table(child, fit, targets, paper, default)
+    result.table = comparison_table(child, fit, targets, paper, default, result.device)
     result.summary = {
         "pedexo_version": __version__,
         "inputs": {"age": age, "speed": "Free", "frame": "paper's configuration"},
         "paper_mode": paper.summary(),
         "default": default.summary(),
+        **({"device": result.device.summary()} if result.device is not None else {}),
         "timings": result.timings,
         "files": {k: str(v.relative_to(folder)) for k, v in result.files.items()},
     }
@@ -170,6 +180,7 @@ def _run(
 
 PAPER_HEADER = "[2/6] paper mode: the paper's constraints and PD law (18), as in the paper"
 DEFAULT_HEADER = "[3/6] pedexo's default: contact-valid gait, feedforward + PD, checks on"
+DEVICE_HEADER = "      device-mode candidate: rocker feet, GaitOptions.device(), feedforward + PD:"
 
 
 def _modes(
@@ -193,48 +204,67 @@ def _modes(
     paper_job = run.submit(paper_mode, model, child, fit, stability, mujoco)
     if not run.parallel:
         result.paper = paper_job.collect(progress)
+    device_job = None
+    if modes["device"]:
+        device_job = run.submit(device_mode, child, fit, mujoco)
+        if not run.parallel:
+            progress(DEVICE_HEADER)
+            result.device = device_job.collect(progress)
     progress(DEFAULT_HEADER)
-    default, mujoco_job = default_mode(model, child, fit, progress, stability, mujoco, run)
-    if mujoco_job is not None and not run.parallel:
-        default = replace(default, mujoco=mujoco_job.collect(progress))
-    result.default = default
+    default = default_mode(model, child, fit, progress, stability)
     sim, gait = default.simulation, default.gait
     result.files["gait"] = gait.save(folder / f"gait{tag}.json")
     result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
+    plots_job = None
     if plots:
-        progress("[4/6] plots")
-        for name, path in viz().save_all_plots(sim, gait, folder / "plots").items():
-            result.files[f"plot:{name}"] = path
+        progress("[4/6] plots" + (" (in the second process)" if run.parallel else ""))
+        plots_job = run.submit(save_plots, sim, gait, folder / "plots")
     if html:
         progress("[5/6] playback page")
         result.files["html"] = viz().export_html(sim, folder / f"playback{tag}.html", ghost=True)
+    if mujoco:
+        walk, lines = mujoco_walk(model, gait, default_law(gait))
+        for line in lines:
+            progress(line)
+        default = replace(default, mujoco=walk)
+    result.default = default
     if run.parallel:
         progress("      paper mode:")
         result.paper = paper_job.collect(progress)
-        if mujoco_job is not None:
-            progress("      pedexo's default:")
-            result.default = replace(default, mujoco=mujoco_job.collect(progress))
+        if device_job is not None:
+            progress(DEVICE_HEADER)
+            result.device = device_job.collect(progress)
+    if plots_job is not None:
+        for name, path in plots_job.collect(progress).items():
+            result.files[f"plot:{name}"] = path
     _mode_files(result, folder, tag)
 
 
 def _mode_files(result: ReproduceResult, folder: Path, tag: str) -> None:
     """The files of both modes but the default's gait and walk (written before the plots)."""
-    paper, default = result.paper, result.default
+    paper, default, device = result.paper, result.default, result.device
     assert paper is not None and default is not None
+    if device is not None:
+        result.files["gait_device"] = device.gait.save(folder / f"gait{tag}_device.json")
+        result.files["sim_device"] = device.simulation.save(folder / f"sim{tag}_device.npz")
+        if device.mujoco is not None:
+            path = folder / f"mujoco{tag}_device.npz"
+            result.files["mujoco_device"] = device.mujoco.save(path)
     result.files["gait_paper"] = paper.gait.save(folder / f"gait{tag}_paper.json")
     result.files["sim_paper"] = paper.simulation.save(folder / f"sim{tag}_paper.npz")
     if default.mujoco is not None:
         result.files["mujoco"] = default.mujoco.save(folder / f"mujoco{tag}.npz")
     if paper.mujoco is not None:
         result.files["mujoco_paper"] = paper.mujoco.save(folder / f"mujoco{tag}_paper.npz")
+    named = [("paper", paper), ("default", default)] + ([("device", device)] if device else [])
     stabilities = {
-        name: mode.stability.to_dict()
-        for name, mode in (("paper", paper), ("default", default))
-        if mode.stability is not None
+        name: mode.stability.to_dict() for name, mode in named if mode.stability is not None
     }
     if stabilities:
         text = json.dumps(jsonable(stabilities), indent=1)
         result.files["stability"] = write_text_atomic(text, folder / f"stability{tag}.json")
-    for suffix, mode in (("", default), ("_paper", paper)):
+    for suffix, mode in [("", default), ("_paper", paper)] + (
+        [("_device", device)] if device else []
+    ):
         path = folder / f"normative{tag}{suffix}.csv"
         result.files[f"normative{suffix}"] = compare_to_normative(mode.gait).save(path)

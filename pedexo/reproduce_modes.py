@@ -5,15 +5,18 @@ A mode is a gait, its walks, its Poincaré analysis and its MuJoCo walk
 
 * **paper mode**: the paper's optimization constraints and its PD law (18), simulated as in the
   paper (without contact checks) and again with every check on;
-* **pedexo's default**: the contact-valid gait, feedforward + PD, every check on.
+* **pedexo's default**: the contact-valid gait, feedforward + PD, every check on;
+* **the device-mode candidate** (``reproduce(device=True)``): rocker feet and
+  ``GaitOptions.device()``, feedforward + PD, every check on.
 
 The pieces that do not depend on each other go to a :class:`Runner`: :class:`InlineRunner`
 computes them at once in this process; :class:`WorkerRunner` hands them to one spawned worker
-process (a fresh interpreter that imports this module's pipeline only: no viewer, no plots),
-in the order given, while this process goes on. ``reproduce`` gives it paper mode whole and,
-once the default gait is known, the default's MuJoCo walk, and meanwhile computes the default's
-walk, its Poincaré analysis, the plots and the playback page. The results are the same either
-way (``tests/test_reproduce.py``: the worker's are this process's, bit for bit).
+process (a fresh interpreter that imports this module's pipeline, and matplotlib for the
+plots: no viewer), in the order given, while this process goes on. ``reproduce`` gives it paper
+mode whole and, once the default's walk is known, its plots (:func:`save_plots`), and meanwhile
+computes the default's gait, walk and Poincaré analysis, the playback page and the default's
+MuJoCo walk (the two processes then take about as long). The results are the same either way
+(``tests/test_reproduce.py``: the worker's are this process's, bit for bit).
 
 Every piece returns ``(value, lines)``: its progress lines travel with its value and are said
 when the value is collected (:meth:`Job.collect`).
@@ -23,8 +26,10 @@ from __future__ import annotations
 
 import multiprocessing
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol
 
+from ._lazy import viz
 from .comparison import ModeResult
 from .dynamics import BipedModel
 from .errors import PedexoError
@@ -40,6 +45,7 @@ from .simulation import (
 )
 
 __all__ = [
+    "DEVICE_MUJOCO_DURATION",
     "DURATION",
     "MUJOCO_DURATION",
     "STABILITY",
@@ -47,15 +53,21 @@ __all__ = [
     "Job",
     "Runner",
     "WorkerRunner",
+    "default_law",
     "default_mode",
+    "device_mode",
     "mujoco_walk",
     "paper_mode",
+    "save_plots",
 ]
 
 DURATION = 5.0
 """Simulated time of each closed-loop walk [s] (the paper's Figure 6)."""
 MUJOCO_DURATION = 10.0
 """Simulated time of the MuJoCo walk [s]."""
+DEVICE_MUJOCO_DURATION = 12.0
+"""Simulated time of the device candidate's MuJoCo walk [s]: its steps there are 5-10 % longer
+than the rigid ones (the contact's compliance under a rolling foot), 20 of them need 12 s."""
 STABILITY: dict[str, Any] = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
 """Tolerances of the Poincaré maps (Newton's tolerance 1e-5; ``delta`` is the step of
 ``method="fd"``): with the exact sensitivities the eigenvalues are within 1e-8 of tighter
@@ -158,16 +170,12 @@ def default_mode(
     fit: Any,
     progress: Callable[[str], None],
     stability: bool,
-    mujoco: bool,
-    runner: Runner,
-) -> tuple[ModeResult, Job | None]:
-    """pedexo's default: the contact-valid gait, feedforward + PD, a 5 s walk with every
-    check on and its Poincaré analysis, in this process; its MuJoCo walk goes to ``runner``
-    as soon as the gait is known. Returns the mode without its MuJoCo walk, and the job that
-    gives it (None without MuJoCo): ``dataclasses.replace(mode, mujoco=job.collect(...))``."""
+) -> ModeResult:
+    """pedexo's default: the contact-valid gait, feedforward + PD (:func:`default_law`), a 5 s
+    walk with every check on and its Poincaré analysis, without its MuJoCo walk
+    (:func:`mujoco_walk`, then ``dataclasses.replace(mode, mujoco=walk)``)."""
     gait = optimize_gait(model, child, fit=fit)
-    law = FeedforwardPD(gait)
-    job = runner.submit(mujoco_walk, model, gait, law) if mujoco else None
+    law = default_law(gait)
     sim = simulate(model, gait, law, duration=DURATION)
     progress(
         f"      {gait.stats['iterations']} iterations, step period {gait.step_period:.4f} s; "
@@ -177,14 +185,49 @@ def default_mode(
     poincare = _stability(model, gait, law, said, stability)
     for line in said:
         progress(line)
-    return ModeResult("pedexo default", gait, sim, sim, poincare, None), job
+    return ModeResult("pedexo default", gait, sim, sim, poincare, None)
 
 
-def mujoco_walk(model: BipedModel, gait: Gait, law: Any) -> tuple[Simulation | None, Said]:
-    """The same walk in MuJoCo (:data:`MUJOCO_DURATION`), or None (with a note) when MuJoCo is
-    not installed."""
+def device_mode(child: Child, fit: Any, mujoco: bool) -> tuple[ModeResult, Said]:
+    """The device-mode candidate: rocker feet (the child's URDF with them) and
+    ``GaitOptions.device()``, feedforward + PD, a 5 s walk with every check on and its MuJoCo
+    walk (:data:`DEVICE_MUJOCO_DURATION`). No Poincaré analysis: rocker feet run in the
+    Python loop, where its finite differences take about 20 s (``pedexo stability`` runs
+    it)."""
+    said: Said = []
+    model = BipedModel.from_child(child, fit, foot="rocker")
+    gait = optimize_gait(model, child, fit=fit, options=GaitOptions.device())
+    law = default_law(gait)
+    sim = simulate(model, gait, law, duration=DURATION)
+    said.append(
+        f"      {gait.stats['iterations']} iterations, step period {gait.step_period:.4f} s; "
+        f"5 s walk: {sim.outcome}, {len(sim.step_periods)} steps"
+    )
+    said.append("      no Poincaré analysis (rocker feet: the Python loop; pedexo stability)")
+    walk = None
+    if mujoco:
+        walk, lines = mujoco_walk(model, gait, law, DEVICE_MUJOCO_DURATION)
+        said += lines
+    return ModeResult("pedexo device (candidate)", gait, sim, sim, None, walk), said
+
+
+def default_law(gait: Gait) -> FeedforwardPD:
+    """The default's controller: the gait's torques fed forward by phase, plus PD."""
+    return FeedforwardPD(gait)
+
+
+def save_plots(sim: Simulation, gait: Gait, folder: Path) -> tuple[dict[str, Path], Said]:
+    """The default's figures (:func:`pedexo.viz.save_all_plots`) in ``folder``."""
+    return viz().save_all_plots(sim, gait, folder), []
+
+
+def mujoco_walk(
+    model: BipedModel, gait: Gait, law: Any, duration: float = MUJOCO_DURATION
+) -> tuple[Simulation | None, Said]:
+    """The same walk in MuJoCo (``duration`` [s]), or None (with a note) when MuJoCo is not
+    installed."""
     try:
-        walk = simulate(model, gait, law, duration=MUJOCO_DURATION, engine="mujoco")
+        walk = simulate(model, gait, law, duration=duration, engine="mujoco")
     except ImportError:
         return None, ["      MuJoCo is not installed (pip install pedexo[mujoco]): no MuJoCo walk"]
     end = f" at {walk.failure_time:.3f} s" if not walk.completed else ""

@@ -93,9 +93,9 @@ def test_paper_mode_is_reported_honestly(run):
 
 
 def test_paper_mode_from_the_worker_process_is_this_process_result(run):
-    """``reproduce`` computes paper mode (and the default's MuJoCo walk) in a spawned process
-    while it computes the default: the worker's gait, walks, Poincaré analysis and MuJoCo walk
-    are this process's, bit for bit, and the progress lines come in order."""
+    """``reproduce`` computes paper mode (and the default's plots) in a spawned process while
+    it computes the default: the worker's gait, walks, Poincaré analysis and MuJoCo walk are
+    this process's, bit for bit, and the progress lines come in order."""
     result, lines = run
     child = pedexo.Child.from_age(8)
     fit = pedexo.fit_exoskeleton(child, snap_to_hole=False)
@@ -118,3 +118,33 @@ def test_paper_mode_from_the_worker_process_is_this_process_result(run):
         next(i for i, line in enumerate(lines) if line.startswith(f"[{k}/6]")) for k in (2, 3, 4)
     ]
     assert order == sorted(order)
+
+
+def test_device_candidate_is_a_third_column(tmp_path):
+    """``reproduce(device=True)``: the device-mode candidate (rocker feet, GaitOptions.device())
+    beside the two modes, its files written, and its figures those of its own gait file."""
+    lines: list[str] = []
+    result = reproduce(
+        8,
+        tmp_path / "out",
+        progress=lines.append,
+        html=False,
+        plots=False,
+        stability=False,
+        mujoco=False,
+        device=True,
+    )
+    header = next(line for line in result.table.splitlines() if line.startswith("quantity"))
+    assert header.split("  ")[0] == "quantity" and "pedexo device (candidate)" in header
+    device = pedexo.Gait.load(result.files["gait_device"])
+    assert device.model.foot_radius > 0
+    assert device.options["torque_weights"] == pytest.approx(pedexo.normative_torque_weights())
+    figures = result.summary["device"]["figures"]
+    comparison = pedexo.compare_to_normative(device)
+    joints = ("stance hip", "stance knee", "swing hip", "swing knee")
+    row = next(line for line in result.table.splitlines() if "normative, stance knee" in line)
+    assert f"{comparison.row('moment', 'stance knee').peak_ratio:.4g}" in row
+    assert max(comparison.row("moment", j).peak_ratio for j in joints) <= 1.5
+    assert figures["contact_valid"] and figures["checked_outcome"] == "completed"
+    assert figures["spectral_radius"] is None  # rocker feet: no Poincaré analysis here
+    assert (tmp_path / "out" / "normative8_device.csv").is_file()

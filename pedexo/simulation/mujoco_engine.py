@@ -270,6 +270,7 @@ class MujocoWalker:
             if m.geom_type[self.foot_geom["left"]] == mujoco.mjtGeom.mjGEOM_CYLINDER
             else 0.0
         )
+        self._geom_leg = {g: leg for leg, g in self.foot_geom.items()}
         self._f6 = np.zeros(6)
         self._jac = np.zeros((3, m.nv))
 
@@ -310,23 +311,28 @@ class MujocoWalker:
     def contacts(self) -> tuple[dict[str, np.ndarray], dict[str, bool]]:
         """(ground force on each foot in world axes (x, z) [N], which feet touch the ground),
         from one pass over the active contacts."""
-        forces = {leg: np.zeros(2) for leg in LEGS}
-        touching = {leg: False for leg in LEGS}
         d, f6 = self.d, self._f6
         n = d.ncon
         if n == 0:
-            return forces, touching
+            return {leg: np.zeros(2) for leg in LEGS}, {leg: False for leg in LEGS}
+        sums = {leg: [0.0, 0.0] for leg in LEGS}
+        touching = {leg: False for leg in LEGS}
         con = d.contact  # arrays over the contacts: no per-contact Python object
         frames, dist = con.frame, con.dist
-        for i, pair in enumerate(con.geom.tolist()):
-            for leg, g in self.foot_geom.items():
-                if g in pair:
-                    mujoco.mj_contactForce(self.m, d, i, f6)
-                    world = frames[i].reshape(3, 3).T @ f6[:3]
-                    # the contact frame's normal points from geom1 to geom2: force on geom2
-                    forces[leg] += (1.0 if pair[1] == g else -1.0) * world[[0, 2]]
-                    touching[leg] = touching[leg] or bool(dist[i] < 0)
-        return forces, touching
+        for i, (g1, g2) in enumerate(con.geom.tolist()):
+            # the contact frame's normal points from geom1 to geom2: the force is on geom2
+            for g, sign in ((g1, -1.0), (g2, 1.0)):
+                leg = self._geom_leg.get(g)
+                if leg is None:
+                    continue
+                mujoco.mj_contactForce(self.m, d, i, f6)
+                # world = Fᵀ f, F's rows the contact frame's axes (normal, tangents); x and z
+                F, (fn, ft1, ft2) = frames[i].tolist(), f6[:3].tolist()
+                total = sums[leg]
+                total[0] += sign * (F[0] * fn + F[3] * ft1 + F[6] * ft2)
+                total[1] += sign * (F[2] * fn + F[5] * ft1 + F[8] * ft2)
+                touching[leg] = touching[leg] or bool(dist[i] < 0)
+        return {leg: np.array(total) for leg, total in sums.items()}, touching
 
     def foot_forces(self) -> dict[str, np.ndarray]:
         """Ground force on each foot in world axes (x, z) [N]."""
@@ -452,6 +458,11 @@ def _walk(
     def fail(t: float, outcome: str, detail: str) -> None:
         rec.outcome, rec.failure_time, rec.detail = outcome, float(t), detail
 
+    # the motors' dofs, stance leg's first: the same four either way, so the rest of
+    # qfrc_applied stays zero
+    applied = {leg: np.concatenate([dof[leg], dof[other_leg(leg)]]) for leg in LEGS}
+    d.qfrc_applied[:] = 0.0
+    foot_body = w.foot_body
     for _ in range(n_ticks):
         q, dq = w.pinned_state(stance)
         u = np.asarray(controller(q, dq), dtype=float)
@@ -460,8 +471,7 @@ def _walk(
         sample(float(d.time), u)
         for _ in range(substeps):
             tau = u - actuator_friction(d.qvel[w.order[stance][1][3:]]) if o.friction else u
-            d.qfrc_applied[:] = 0.0
-            d.qfrc_applied[np.concatenate([dof[stance], dof[swing]])] = tau
+            d.qfrc_applied[applied[stance]] = tau
             mujoco.mj_step(m, d)
             t = float(d.time)
             forces, touching = w.contacts()
@@ -503,7 +513,7 @@ def _walk(
                     slip_since = None
             touching_prev = touching
             pitch = float(d.qpos[root_pitch])
-            hip = float(d.qpos[root_z] - w.foot_position(stance)[1])
+            hip = float(d.qpos[root_z] - d.xpos[foot_body[stance], 2])
             if abs(pitch) > o.fall_pitch or hip < h_min:
                 fail(t, "fall", f"torso pitch {pitch:.3f} rad, hip height {hip:.3f} m")
                 break
