@@ -206,7 +206,7 @@ def _modes(
         result.paper = paper_job.collect(progress)
     device_job = None
     if modes["device"]:
-        device_job = run.submit(device_mode, child, fit, mujoco)
+        device_job = run.submit(device_mode, child, fit, stability, mujoco)
         if not run.parallel:
             progress(DEVICE_HEADER)
             result.device = device_job.collect(progress)

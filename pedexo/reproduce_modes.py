@@ -188,12 +188,11 @@ def default_mode(
     return ModeResult("pedexo default", gait, sim, sim, poincare, None)
 
 
-def device_mode(child: Child, fit: Any, mujoco: bool) -> tuple[ModeResult, Said]:
+def device_mode(child: Child, fit: Any, stability: bool, mujoco: bool) -> tuple[ModeResult, Said]:
     """The device-mode candidate: rocker feet (the child's URDF with them) and
-    ``GaitOptions.device()``, feedforward + PD, a 5 s walk with every check on and its MuJoCo
-    walk (:data:`DEVICE_MUJOCO_DURATION`). No Poincaré analysis: rocker feet run in the
-    Python loop, where its finite differences take about 20 s (``pedexo stability`` runs
-    it)."""
+    ``GaitOptions.device()``, feedforward + PD, a 5 s walk with every check on, its Poincaré
+    analysis (finite differences: the exact sensitivities pin a point foot) and its MuJoCo
+    walk (:data:`DEVICE_MUJOCO_DURATION`)."""
     said: Said = []
     model = BipedModel.from_child(child, fit, foot="rocker")
     gait = optimize_gait(model, child, fit=fit, options=GaitOptions.device())
@@ -203,12 +202,12 @@ def device_mode(child: Child, fit: Any, mujoco: bool) -> tuple[ModeResult, Said]
         f"      {gait.stats['iterations']} iterations, step period {gait.step_period:.4f} s; "
         f"5 s walk: {sim.outcome}, {len(sim.step_periods)} steps"
     )
-    said.append("      no Poincaré analysis (rocker feet: the Python loop; pedexo stability)")
+    poincare = _stability(model, gait, law, said, stability)
     walk = None
     if mujoco:
         walk, lines = mujoco_walk(model, gait, law, DEVICE_MUJOCO_DURATION)
         said += lines
-    return ModeResult("pedexo device (candidate)", gait, sim, sim, None, walk), said
+    return ModeResult("pedexo device (candidate)", gait, sim, sim, poincare, walk), said
 
 
 def default_law(gait: Gait) -> FeedforwardPD:

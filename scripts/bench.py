@@ -444,7 +444,7 @@ def stability_cases() -> list[Case]:
     )
     print(
         f"{'  peer: method=fd, central differences (3 runs)':60s} {_format(t_fd):>11s}  "
-        f"{fd.map_evaluations} maps; exact is {t_fd / t_exact:.1f}x faster"
+        f"{fd.map_evaluations} maps; time fd / exact {t_fd / t_exact:.2f}"
     )
     print(
         f"{'  spectral radius exact / fd':60s} {exact.spectral_radius:11.6f}  "

@@ -46,6 +46,19 @@ def paper_gait(age: float = 8):
     return optimize_gait(model, child, fit=fit, options=GaitOptions.paper())
 
 
+@functools.cache
+def device_gait(age: float = 8):
+    """The device-mode candidate's gait (rocker feet, ``GaitOptions.device()``) of the average
+    child of ``age`` (built once per session)."""
+    from pedexo.dynamics.biped import BipedModel
+    from pedexo.gait import GaitOptions, optimize_gait
+
+    child = pedexo.Child.from_age(age)
+    fit = pedexo.fit_exoskeleton(child)
+    model = BipedModel.from_child(child, fit, foot="rocker")
+    return optimize_gait(model, child, fit=fit, options=GaitOptions.device())
+
+
 @pytest.fixture(scope="session")
 def child8() -> pedexo.Child:
     return pedexo.Child.from_age(8)

@@ -146,5 +146,5 @@ def test_device_candidate_is_a_third_column(tmp_path):
     assert f"{comparison.row('moment', 'stance knee').peak_ratio:.4g}" in row
     assert max(comparison.row("moment", j).peak_ratio for j in joints) <= 1.5
     assert figures["contact_valid"] and figures["checked_outcome"] == "completed"
-    assert figures["spectral_radius"] is None  # rocker feet: no Poincaré analysis here
+    assert figures["spectral_radius"] is None  # stability=False
     assert (tmp_path / "out" / "normative8_device.csv").is_file()

@@ -338,6 +338,7 @@ def _key(model: Any, controller: Any, options: Any, h_min: float) -> str:
         digest.update(frame.name.encode())
         add(frame.parentJoint, frame.placement.rotation, frame.placement.translation)
     add(pm.armature, pm.gravity.linear, model.pin_index, model.B)
+    add(model.foot_radius, model.stance_pitch_gradient, model.swing_pitch_gradient)
     digest.update(f"{model.stance_leg}|{type(controller).__name__}".encode())
     add(controller.P, controller.D, controller.manifold.knots, controller.manifold.coefficients)
     add(controller.theta_min, controller.theta_span)

@@ -1,7 +1,7 @@
 """The closed loop of model + phase controller as CasADi expressions, for the compiled loop.
 
-:class:`CompiledModel` writes the swing phase (10) of a point-foot :class:`~pedexo.BipedModel`
-and the torques of a :class:`~pedexo.simulation.controllers.PhasePD` or
+:class:`CompiledModel` writes the swing phase (10) of a :class:`~pedexo.BipedModel` (point or
+rocker feet) and the torques of a :class:`~pedexo.simulation.controllers.PhasePD` or
 :class:`~pedexo.simulation.controllers.FeedforwardPD` (with the options' saturation and
 actuator friction) as CasADi graphs, from the same Pinocchio model data as
 :class:`~pedexo.dynamics.BipedCasadi` (:class:`~pedexo.dynamics.casadi_rbd.CasadiDynamics`).
@@ -39,12 +39,12 @@ N_EVENTS = len(Event)
 def supports(model: BipedModel, controller: object, options: SimOptions) -> bool:
     """True when the compiled loop can run this model, controller and options exactly.
 
-    Point feet; a :class:`PhasePD` or :class:`FeedforwardPD` (exactly these classes, whose
-    torques the graph reproduces) measuring the phase on a model of the same kinematics, or
-    any controller when it is sampled (its torques are then held between ticks); the
-    Dormand–Prince integrator.
+    Point or rocker feet; a :class:`PhasePD` or :class:`FeedforwardPD` (exactly these
+    classes, whose torques the graph reproduces) measuring the phase on a model of the same
+    kinematics, or any controller when it is sampled (its torques are then held between
+    ticks); the Dormand–Prince integrator.
     """
-    if options.integrator != "dopri5" or float(model.foot_radius) != 0.0:
+    if options.integrator != "dopri5":
         return False
     if not isinstance(controller, PhasePD) or type(controller) not in (PhasePD, FeedforwardPD):
         return False
@@ -129,7 +129,15 @@ class CompiledModel:
 
 
 def _dynamics(biped: BipedModel) -> tuple[ca.Function, ca.Function]:
-    """(dynamics, kinematics) functions of :class:`CompiledModel` for a point-foot model."""
+    """(dynamics, kinematics) functions of :class:`CompiledModel`.
+
+    A rocker foot (radius R, its frame the arc's centre) rolls without slipping on flat
+    ground, a holonomic constraint: with the stance shank's absolute pitch φ = k·q the centre
+    is at (R φ, R), so the hip is at (R φ − p_x, R − p_z) for the foot's frame p relative to
+    the hip, and E_h gains R (φ_st − φ_sw) (:meth:`~pedexo.BipedModel.swing_foot`). In the
+    coordinates (c, q) with c that constraint (slip, height), c = 0, the contact Jacobian is
+    still [I, 0]: F and a_free (the contact point's slip and the centre's normal
+    acceleration) follow as for a point foot (R = 0)."""
     pm = biped.model
     rbd = CasadiDynamics(pm)
     order = np.asarray(biped.pin_index)  # our extended index -> Pinocchio velocity index
@@ -147,7 +155,10 @@ def _dynamics(biped: BipedModel) -> tuple[ca.Function, ca.Function]:
     qz = to_pin(ca.vertcat(0, 0, q))
     p_stance = rbd.frame_position(qz, f"{biped.stance_leg}_foot")
     p_swing = rbd.frame_position(qz, f"{biped.swing_leg}_foot")
-    qe = ca.vertcat(-p_stance[0], -p_stance[2], q)
+    R = float(biped.foot_radius)
+    phi_stance = ca.dot(ca.DM(np.asarray(biped.stance_pitch_gradient, float)), q)
+    phi_swing = ca.dot(ca.DM(np.asarray(biped.swing_pitch_gradient, float)), q)
+    qe = ca.vertcat(R * phi_stance - p_stance[0], R - p_stance[2], q)
     Jphi = ca.jacobian(qe, q)
     dqe = ca.mtimes(Jphi, dq)
     ddqe = ca.mtimes(ca.jacobian(dqe, q), dq) + ca.mtimes(Jphi, ddq)
@@ -173,7 +184,9 @@ def _dynamics(biped: BipedModel) -> tuple[ca.Function, ca.Function]:
     det = Lam[0, 0] * Lam[1, 1] - Lam[0, 1] * Lam[1, 0]
     a_free = -ca.vertcat(Lam[1, 1] * F[0] - Lam[0, 1] * F[1], Lam[0, 0] * F[1] - Lam[1, 0] * F[0])
     a_free = a_free / det
-    E = ca.vertcat(p_swing[0] - p_stance[0], p_swing[2] - p_stance[2])
+    E = ca.vertcat(
+        p_swing[0] - p_stance[0] + R * (phi_stance - phi_swing), p_swing[2] - p_stance[2]
+    )
     dynamics = ca.Function(
         "pinned_dynamics",
         [x, tau],

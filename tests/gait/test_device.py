@@ -4,8 +4,6 @@ to the child's mass), contact-valid, and the same gait walked in MuJoCo on the s
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
@@ -13,15 +11,9 @@ import pedexo
 from pedexo.gait import GaitOptions, normative_torque_weights
 from pedexo.simulation import simulate
 
+from ..conftest import device_gait
+
 JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee")
-
-
-@functools.cache
-def device_gait(age: float = 8) -> pedexo.Gait:
-    child = pedexo.Child.from_age(age)
-    fit = pedexo.fit_exoskeleton(child)
-    model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
-    return pedexo.optimize_gait(model, child, fit=fit, options=GaitOptions.device())
 
 
 def test_device_options():

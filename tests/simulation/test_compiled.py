@@ -20,7 +20,7 @@ from pedexo.simulation.controllers import FeedforwardPD, PhasePD
 from pedexo.simulation.iofl import IOFL
 from pedexo.simulation.options import SimOptions
 
-from ..conftest import default_gait, paper_gait
+from ..conftest import default_gait, device_gait, paper_gait
 
 
 @pytest.fixture(scope="module")
@@ -118,18 +118,33 @@ def test_actuator_options_agree(gait):
     _assert_agree(ref, fast)
 
 
+@pytest.mark.parametrize("sampled", [False, True], ids=["continuous", "1 kHz hold"])
+def test_rocker_walk_agrees_with_the_python_loop(sampled):
+    """Rocker feet (the device-mode candidate): the rolling constraint written as the hip's
+    position over the arc's centre, against PinnedDynamics' KKT system with the rolling
+    constraint in the Python loop."""
+    gait = device_gait(8)
+    options = {"control_rate": 1000} if sampled else {}
+    ref, fast = _pair(gait, FeedforwardPD(gait), duration=2.0, **options)
+    assert ref.completed and len(ref.step_periods) >= 3
+    _assert_agree(ref, fast)
+
+
 def test_graphs_match_pinocchio_and_the_controllers(gait):
     """The CasADi right-hand side, contact force, free foot acceleration, torques and event
     functions against PinnedDynamics and the controllers' Python closures at random states."""
     rng = np.random.default_rng(3)
+    rocker = device_gait(8)
     for options in (SimOptions(), SimOptions(friction=True, saturate=True, reflected_inertia=True)):
         o = options.validated()
-        for law in (FeedforwardPD(gait), PhasePD(gait), PhasePD(gait, smooth=True)):
-            loop = ClosedLoop(gait.model, law, o)
+        laws = (FeedforwardPD(gait), PhasePD(gait), PhasePD(gait, smooth=True))
+        for law in (*laws, FeedforwardPD(rocker), PhasePD(rocker)):  # point, then rocker feet
+            walk = law.gait
+            loop = ClosedLoop(walk.model, law, o)
             cm = CompiledModel(loop.model, law, o, loop.h_min)
             for _ in range(20):
-                k = rng.integers(len(gait.t))
-                x = np.concatenate([gait.q[k], gait.dq[k]]) + rng.normal(0, 0.03, 10)
+                k = rng.integers(len(walk.t))
+                x = np.concatenate([walk.q[k], walk.dq[k]]) + rng.normal(0, 0.03, 10)
                 theta, theta_dot = loop.dynamics.set_state(x[:5], x[5:])
                 tau = loop.torque(x, theta, theta_dot)
                 dx = loop.rhs(0.0, x)
