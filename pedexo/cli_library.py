@@ -11,7 +11,7 @@ from .cli_common import EXIT_FAILED, Output, number, with_json, with_options_fil
 from .cli_options import add_dataclass_flags, options_from, read_options_file
 from .errors import InvalidInputError
 from .gait import SPEEDS, GaitOptions
-from .library import library
+from .library import device_option_set, library
 from .library_index import check_children
 
 __all__ = ["add_library_command"]
@@ -29,7 +29,13 @@ def _option_sets(args: argparse.Namespace) -> tuple[dict[str, Any], ...]:
             raise InvalidInputError(
                 "--option-sets", args.option_sets, "a file with a list 'option_sets' of tables"
             )
+        if args.device:
+            raise InvalidInputError(
+                "--device", "with --option-sets", "one of them (an option set takes foot: rocker)"
+            )
         return tuple({**base, **s} for s in data)
+    if args.device:
+        return (device_option_set(**base),)
     return ({"name": "default", **base},) if base else ()
 
 
@@ -89,7 +95,14 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
     p.add_argument(
         "--option-sets",
         metavar="FILE",
-        help="TOML/YAML file with a list 'option_sets' of tables: name and GaitOptions fields",
+        help="TOML/YAML file with a list 'option_sets' of tables: name, foot (point or rocker) "
+        "and GaitOptions fields",
+    )
+    p.add_argument(
+        "--device",
+        action="store_true",
+        help="one option set, device: the device-mode candidate (rocker feet, "
+        "GaitOptions.device(); flags given override it)",
     )
     p.add_argument("--stability", action="store_true", help="Poincaré analysis of each gait too")
     p.add_argument("--workers", type=int, metavar="N", help="local processes (default all CPUs)")

@@ -85,9 +85,33 @@ from .gait.schwartz import check_speed
 from .library_chunks import run_chunk, work
 from .library_engines import Engine, connect, engine, optional_module
 from .library_folder import FORMAT, KINDS, MARKER, LibraryFolder, Result, format_value, parse_value
-from .library_index import COLUMNS, NAME, blank_row, plan_cases, plot_library
+from .library_index import (
+    COLUMNS,
+    NAME,
+    blank_row,
+    option_set_foot,
+    plan_cases,
+    plot_library,
+)
 
-__all__ = ["FORMAT", "MARKER", "STATUSES", "Library", "LibraryOptions", "library"]
+__all__ = [
+    "FORMAT",
+    "MARKER",
+    "STATUSES",
+    "Library",
+    "LibraryOptions",
+    "device_option_set",
+    "library",
+]
+
+
+def device_option_set(**overrides: Any) -> dict[str, Any]:
+    """The option set of the device-mode candidate: rocker feet and ``GaitOptions.device()``
+    (``overrides``: GaitOptions fields that replace its values), named ``device``."""
+    options = dataclasses.asdict(GaitOptions.device(**overrides))
+    options.pop("verbose")
+    return {"name": "device", "foot": "rocker", **options}
+
 
 STATUSES = ("ok", "failed", "invalid", "error", "pending")
 """A case's status: solved; the solver failed; a bad child or frame setting; an unexpected
@@ -104,9 +128,10 @@ class LibraryOptions:
         children: a CSV file of measured children (columns: ``CHILD_COLUMNS`` of
             :mod:`pedexo.library_index`), or its rows as mappings.
         speeds: speed groups (default all five, :data:`~pedexo.gait.SPEEDS`).
-        option_sets: option sets, each a mapping of a ``name`` and :class:`GaitOptions`
-            overrides, e.g. ``{"name": "limited", "torque_limit": 21.1}`` (default one set,
-            ``default``, of the default options).
+        option_sets: option sets, each a mapping of a ``name``, optionally a ``foot``
+            (``"point"``, the default, or ``"rocker"``) and :class:`GaitOptions` overrides,
+            e.g. ``{"name": "limited", "torque_limit": 21.1}`` (default one set, ``default``,
+            of the default options; :func:`device_option_set` the device-mode candidate's).
         snap_to_hole: the fitted thigh length on the nearest hole (see ``fit_exoskeleton``).
         stability: also run the Poincaré analysis of every gait (≈ 1 s per case).
         workers: processes of the local pool (default: every CPU); 1: serial, in this process.
@@ -143,7 +168,8 @@ class LibraryOptions:
         for s, name in zip(sets, names):
             if not isinstance(name, str) or not NAME.match(name):
                 raise InvalidInputError("option set name", name, "a name of A-Z a-z 0-9 _ . -")
-            GaitOptions.from_overrides({k: v for k, v in s.items() if k != "name"})
+            option_set_foot(s)
+            GaitOptions.from_overrides({k: v for k, v in s.items() if k not in ("name", "foot")})
         if len(set(names)) != len(names):
             raise InvalidInputError("option set names", names, "distinct names")
         workers = self.workers

@@ -252,6 +252,18 @@ def check_children(
             raise PedexoError(f"{source}: child {row['id']}: {error}") from None
 
 
+FEET = ("point", "rocker")
+"""The feet an option set's ``foot`` may name (default ``"point"``)."""
+
+
+def option_set_foot(option_set: Mapping[str, Any]) -> str:
+    """The ``foot`` of an option set (``"point"`` when it names none), or an error."""
+    foot = option_set.get("foot", "point")
+    if foot not in FEET:
+        raise InvalidInputError("option set foot", foot, f"one of {FEET}")
+    return str(foot)
+
+
 def case_key(case: Mapping[str, Any]) -> str:
     """SHA-256 of a case's inputs and the pedexo version (not of its names): the cache key."""
     inputs = {k: case[k] for k in ("child", "frame", "speed", "options", "stability", "version")}
@@ -288,8 +300,14 @@ def plan_cases(
     sets = option_sets or ({"name": "default"},)
     resolved = []
     for s in sets:
-        chosen = GaitOptions.from_overrides({k: v for k, v in s.items() if k != "name"})
-        resolved.append({k: v for k, v in dataclasses.asdict(chosen).items() if k != "verbose"})
+        foot = option_set_foot(s)
+        chosen = GaitOptions.from_overrides(
+            {k: v for k, v in s.items() if k not in ("name", "foot")}
+        )
+        options = {k: v for k, v in dataclasses.asdict(chosen).items() if k != "verbose"}
+        if foot != "point":  # (point feet add no key: their cache keys stay those of before)
+            options["foot"] = foot
+        resolved.append(options)
     cases = []
     for ident, source, values, frame in people:
         for speed in speeds:
@@ -413,7 +431,7 @@ def run_case(case: Mapping[str, Any], start: tuple[str, Gait] | None = None) -> 
         targets = spatiotemporal(child.leg_length, case["speed"])
         for q, (low, high) in targets.bounds(options.n_sd).items():
             row.update({f"{q}_low": low, f"{q}_high": high})
-        model = BipedModel.from_child(child, fit)
+        model = BipedModel.from_child(child, fit, foot=case["options"].get("foot", "point"))
         initial = start[1] if start is not None else None
         gait = GaitProblem(options).solve(model, child, case["speed"], initial, fit=fit)
         row["optimize_time"] = time.perf_counter() - started

@@ -364,10 +364,39 @@ def test_the_key_follows_the_inputs():
         key(option_sets=({"name": "default", "nodes": 20},)),
         key(stability=True),
         key(snap_to_hole=False),
+        key(option_sets=({"name": "default", "foot": "rocker"},)),
         plan_cases(ages=(8.5,), speeds=("Free",))[0]["key"],
         plan_cases(ages=(8,), speeds=("Fast",))[0]["key"],
     ]
-    assert len({key(), *changed}) == 6
+    assert len({key(), *changed}) == 7
+    # point feet, named or not, add nothing to the inputs: the keys of older libraries stand
+    assert key(option_sets=({"name": "default", "foot": "point"},)) == key()
+    assert "foot" not in plan_cases(ages=(8,), speeds=("Free",))[0]["options"]
+
+
+def test_a_device_option_set_solves_on_rocker_feet(tmp_path):
+    """``device_option_set()`` (``pedexo library --device``): rocker feet and the device
+    options; the second case starts from the first, and both are the optimizer's gaits."""
+    result = library(
+        tmp_path / "lib",
+        ages=(8, 9),
+        speeds=("Free",),
+        option_sets=(library_module.device_option_set(),),
+        workers=1,
+        quiet=True,
+        figure=False,
+    )
+    first, second = result.row("age8_free_device"), result.row("age9_free_device")
+    assert (first["status"], second["status"]) == ("ok", "ok")
+    assert first["warm_start_from"] is None and second["warm_start_from"] == "age8_free_device"
+    gait = result.gait("age8_free_device")
+    assert gait.model.foot_radius > 0
+    assert gait.options["torque_weights"] == pytest.approx(pedexo.normative_torque_weights())
+    child = pedexo.Child.from_age(8)
+    model = pedexo.BipedModel.from_child(child, foot="rocker")
+    direct = pedexo.optimize_gait(model, child, options=pedexo.GaitOptions.device())
+    assert gait.step_period == pytest.approx(direct.step_period, abs=1e-6)
+    np.testing.assert_allclose(gait.q, direct.q, atol=1e-6)
 
 
 def test_the_plan_crosses_children_speeds_and_option_sets(children):
@@ -428,6 +457,7 @@ def test_a_library_in_use_is_refused(serial):
         ({"option_sets": ({"name": "a"}, {"name": "a"})}, InvalidInputError),
         ({"option_sets": ({"name": "a", "nodez": 3},)}, InvalidInputError),
         ({"option_sets": ({"name": "a", "nodes": 2},)}, OutOfRangeError),
+        ({"option_sets": ({"name": "a", "foot": "flat"},)}, InvalidInputError),
         ({"workers": 0}, InvalidInputError),
         ({"worker": 2}, InvalidInputError),
         ({"children": ({"height": 1.3, "mass": 29, "weight": 29},)}, InvalidInputError),
@@ -497,6 +527,9 @@ def test_the_command_line(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["options"]["speeds"] == list(pedexo.SPEEDS)
     assert not (tmp_path / "lib2").exists() and not (tmp_path / "lib").exists()
     assert not (tmp_path / "all" / ".lock").exists()  # a finished library keeps no lock
+    both = ["library", str(tmp_path / "lib3"), "--device", "--option-sets"]
+    assert main([*both, str(tmp_path / "sets.toml"), "-q"]) == 2
+    assert "--device" in capsys.readouterr().err and not (tmp_path / "lib3").exists()
 
 
 def test_an_unreachable_scheduler_is_one_line_before_any_file(tmp_path, capsys, monkeypatch):
