@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -157,8 +157,21 @@ def _diff(value: float | None, paper: float | None) -> str:
     return f"{100 * (value - paper) / paper:+.1f} %"
 
 
-def _section6_rows(modes: Sequence[dict[str, Any]], paper: bool) -> list[list[object]]:
-    """Rows of the walks beside Section 6; one value column per mode's figures."""
+def _rating_note(note: Callable[[float], str], values: list[float], names: Sequence[str]) -> str:
+    """``note`` of the largest value; with several modes on both sides of the rating, which
+    of them exceed it."""
+    verdicts = [note(v).startswith("EXCEEDS") for v in values]
+    text = note(max(values))
+    if len(values) < 2 or all(verdicts) or not any(verdicts):
+        return text
+    return f"{text}: {', '.join(n for n, over in zip(names, verdicts) if over)}"
+
+
+def _section6_rows(
+    modes: Sequence[dict[str, Any]], paper: bool, names: Sequence[str] = ()
+) -> list[list[object]]:
+    """Rows of the walks beside Section 6; one value column per mode's figures (``names``:
+    the modes', for the notes)."""
 
     def row(label: str, key: Any, paper_value: Any = None, note: str = "") -> list[object]:
         values = [key(f) if callable(key) else f.get(key) for f in modes]
@@ -223,7 +236,7 @@ def _section6_rows(modes: Sequence[dict[str, Any]], paper: bool) -> list[list[ob
                 f"peak torque, {joint} (N m)",
                 lambda f, i=i: float(f["torques"]["peak"][i]),
                 None,
-                peak_rating_note(max(peak)),
+                _rating_note(peak_rating_note, peak, names),
             )
         )
     for i, joint in enumerate(JOINTS):
@@ -233,7 +246,7 @@ def _section6_rows(modes: Sequence[dict[str, Any]], paper: bool) -> list[list[ob
                 f"RMS torque, {joint} (N m)",
                 lambda f, i=i: float(f["torques"]["rms"][i]),
                 None,
-                continuous_rating_note(max(rms)),
+                _rating_note(continuous_rating_note, rms, names),
             )
         )
     for i, joint in enumerate(JOINTS):
@@ -351,7 +364,8 @@ def comparison_table(
         rows += _segments_rows("Table 6", PAPER["table6"], ours6, width)
         note = "  (Table 6 thigh mass 4.60 contradicts Tables 2 + 4 = 4.404 kg)"
         rows.append([note, None, *[None] * width, ""])
-    rows += _section6_rows([mode.figures for mode in modes], is8)
+    names = ["paper mode", "default", "device"][: len(modes)]
+    rows += _section6_rows([mode.figures for mode in modes], is8, names)
     device_note = (
         "; pedexo device (candidate): rocker feet, GaitOptions.device(), feedforward + PD"
         if device is not None

@@ -148,3 +148,6 @@ def test_device_candidate_is_a_third_column(tmp_path):
     assert figures["contact_valid"] and figures["checked_outcome"] == "completed"
     assert figures["spectral_radius"] is None  # stability=False
     assert (tmp_path / "out" / "normative8_device.csv").is_file()
+    # the actuator note names the modes over the rating when the modes disagree
+    knee = next(line for line in result.table.splitlines() if "peak torque, stance knee" in line)
+    assert device.peak_torques()[1] <= 21.1 and knee.endswith("peak 21.1: paper mode, default")
