@@ -456,26 +456,44 @@ def stability_cases() -> list[Case]:
 
 def rocker_cases() -> list[Case]:
     """optimize_gait end to end with rocker feet (``--foot rocker``, issue 11's device target
-    < 2 s), the 8-year-old at free speed: the first solve in this process (the NLP built) and
-    again on the reused build, 3 runs each."""
+    < 2 s), the 8-year-old at free speed, with the default options and with the device-mode
+    candidate's (``GaitOptions.device()``): the first solve in this process (the NLP built)
+    and again on the reused build, 3 runs each; and the 5 s closed loop on rocker feet."""
     from pedexo.gait.problem import clear_problem_cache
 
     child, fit, _ = _child8()
     model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
-    runs: dict[str, list[float]] = {"first": [], "reused": []}
-    for _ in range(3):
-        clear_problem_cache()
-        for kind in ("first", "reused"):
-            start = time.perf_counter()
-            gait = pedexo.optimize_gait(model, child, fit=fit)
-            runs[kind].append(time.perf_counter() - start)
-    print(
-        f"{'optimize: rocker feet, end to end (build + solve + check)':60s} "
-        f"{_format(statistics.median(runs['first'])):>11s}  < 2 s (issue 11); "
-        f"{gait.stats['iterations']} iterations"
-    )
-    print(f"{'  on the reused build':60s} {_format(statistics.median(runs['reused'])):>11s}")
-    return []
+    for label, options in (
+        ("rocker feet", pedexo.GaitOptions()),
+        ("device candidate", pedexo.GaitOptions.device()),
+    ):
+        runs: dict[str, list[float]] = {"first": [], "reused": []}
+        for _ in range(3):
+            clear_problem_cache()
+            for kind in ("first", "reused"):
+                start = time.perf_counter()
+                gait = pedexo.optimize_gait(model, child, fit=fit, options=options)
+                runs[kind].append(time.perf_counter() - start)
+        name = f"optimize: {label}, end to end (build + solve + check)"
+        print(
+            f"{name:60s} {_format(statistics.median(runs['first'])):>11s}  < 2 s (issue 11); "
+            f"{gait.stats['iterations']} iterations"
+        )
+        print(f"{'  on the reused build':60s} {_format(statistics.median(runs['reused'])):>11s}")
+    walk = pedexo.simulate(model, gait, duration=5.0)
+    loop = f"{walk.stats['loop']} loop, {walk.outcome}"
+    return [
+        (
+            f"simulate: 5 s, device candidate on rocker feet ({loop})",
+            lambda: pedexo.simulate(model, gait, duration=5.0),
+            "",
+        ),
+        (
+            "  the Python loop (compiled=False, reference)",
+            lambda: pedexo.simulate(model, gait, duration=5.0, compiled=False),
+            "",
+        ),
+    ]
 
 
 def reproduce_cases() -> list[Case]:
