@@ -256,6 +256,6 @@ class StanceRootedModel:
             0.0,
             self._prox,
         )
-        impulse = self._landing_data[0].contact_force.linear[::2]
+        impulse = np.array(self._landing_data[0].contact_force.linear[::2])  # not a view
         J = pin.computeFrameJacobian(self.free_model, self.free_data, qf, self._root_frame, _LWA)
         return _T_INV.dot(v[2:]), v[:2].copy(), impulse, J[0:3:2].dot(v)

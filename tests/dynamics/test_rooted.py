@@ -123,3 +123,15 @@ def test_rocker_feet_keep_the_projection():
     _, dqe = rocker.extended_state(q, dq)
     qe = rocker.extended(q)
     assert dq @ rocker.M(q) @ dq == pytest.approx(dqe @ rocker.M_e(qe) @ dqe, rel=1e-12)
+
+
+def test_an_impact_keeps_its_numbers_after_the_next_one():
+    """Each Impact owns its arrays: none is a view of Pinocchio's data of a later call."""
+    model = biped("left")
+    q, dq = np.array([0.05, 0.2, 0.05, -0.3, 0.05]), np.array([0.0, 0.8, 0.0, -0.4, 0.3])
+    first = model.impact(q, dq)
+    kept = {k: np.copy(getattr(first, k)) for k in ("q", "dq", "impulse", "dq_extended")}
+    kept["trailing_foot_velocity"] = np.copy(first.trailing_foot_velocity)
+    model.impact(1.1 * q, 1.3 * dq)
+    for name, value in kept.items():
+        np.testing.assert_array_equal(getattr(first, name), value, err_msg=name)
