@@ -241,30 +241,27 @@ def _modes(
 
 
 def _mode_files(result: ReproduceResult, folder: Path, tag: str) -> None:
-    """The files of both modes but the default's gait and walk (written before the plots)."""
+    """The files of every mode but the default's gait and walk (written before the plots)."""
     paper, default, device = result.paper, result.default, result.device
     assert paper is not None and default is not None
+    # (name, file suffix, mode): the default's files carry no suffix
+    modes = [("paper", "_paper", paper), ("default", "", default)]
     if device is not None:
-        result.files["gait_device"] = device.gait.save(folder / f"gait{tag}_device.json")
-        result.files["sim_device"] = device.simulation.save(folder / f"sim{tag}_device.npz")
-        if device.mujoco is not None:
-            path = folder / f"mujoco{tag}_device.npz"
-            result.files["mujoco_device"] = device.mujoco.save(path)
-    result.files["gait_paper"] = paper.gait.save(folder / f"gait{tag}_paper.json")
-    result.files["sim_paper"] = paper.simulation.save(folder / f"sim{tag}_paper.npz")
-    if default.mujoco is not None:
-        result.files["mujoco"] = default.mujoco.save(folder / f"mujoco{tag}.npz")
-    if paper.mujoco is not None:
-        result.files["mujoco_paper"] = paper.mujoco.save(folder / f"mujoco{tag}_paper.npz")
-    named = [("paper", paper), ("default", default)] + ([("device", device)] if device else [])
+        modes.append(("device", "_device", device))
+    for _, suffix, mode in modes:
+        if mode is not default:
+            result.files[f"gait{suffix}"] = mode.gait.save(folder / f"gait{tag}{suffix}.json")
+            path = folder / f"sim{tag}{suffix}.npz"
+            result.files[f"sim{suffix}"] = mode.simulation.save(path)
+        if mode.mujoco is not None:
+            path = folder / f"mujoco{tag}{suffix}.npz"
+            result.files[f"mujoco{suffix}"] = mode.mujoco.save(path)
     stabilities = {
-        name: mode.stability.to_dict() for name, mode in named if mode.stability is not None
+        name: mode.stability.to_dict() for name, _, mode in modes if mode.stability is not None
     }
     if stabilities:
         text = json.dumps(jsonable(stabilities), indent=1)
         result.files["stability"] = write_text_atomic(text, folder / f"stability{tag}.json")
-    for suffix, mode in [("", default), ("_paper", paper)] + (
-        [("_device", device)] if device else []
-    ):
+    for _, suffix, mode in modes:
         path = folder / f"normative{tag}{suffix}.csv"
         result.files[f"normative{suffix}"] = compare_to_normative(mode.gait).save(path)

@@ -551,32 +551,29 @@ class BipedModel:
         q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
         if self.rooted is not None:
             dq_plus, trailing, impulse, root_velocity = self.rooted.impact(q, dq)
-            return self._impact_result(
-                q, dq_plus, impulse, np.concatenate([root_velocity, dq_plus]), trailing, friction
-            )
+            dqe_plus = np.concatenate([root_velocity, dq_plus])
+            return self._impact_result(q, dqe_plus, impulse, trailing, friction)
         # rocker feet: the KKT system of the arc's material contact point
         Jphi = self._prepare(q)
         J_landing = self.contact_point_jacobian(self._swing_foot, self.swing_pitch_gradient)
         dqe_plus, impulse = inelastic_impact(self._mass_matrix_pin(), J_landing, Jphi @ dq)
         J_trailing = self.contact_point_jacobian(self._stance_foot, self.stance_pitch_gradient)
-        return self._impact_result(
-            q, dqe_plus[2:], impulse, dqe_plus, J_trailing @ dqe_plus, friction
-        )
+        return self._impact_result(q, dqe_plus, impulse, J_trailing @ dqe_plus, friction)
 
     def _impact_result(
         self,
         q: np.ndarray,
-        dq_plus: np.ndarray,
-        impulse: np.ndarray,
         dqe_plus: np.ndarray,
+        impulse: np.ndarray,
         trailing: np.ndarray,
         friction: float,
     ) -> Impact:
-        """The :class:`Impact` of a landing: relabels the state and checks the conditions."""
+        """The :class:`Impact` of a landing (post-impact extended velocities ``dqe_plus``):
+        relabels the state and checks the conditions."""
         index = self._relabel_index
         return Impact(
             q=q[index],
-            dq=dq_plus[index],
+            dq=dqe_plus[2:][index],
             impulse=impulse,
             dq_extended=dqe_plus,
             trailing_foot_velocity=trailing,

@@ -444,6 +444,7 @@ def _settle(
     x = x_start
     x_minus = x_before = None
     for k in range(1, max_steps + 1):
+        last_start = x  # the post-impact state this step starts from
         rec = run_hybrid(loop, x, 0.0, max_time, max_impacts=1, record_samples=False)
         if not rec.impacts or rec.outcome != "completed":
             raise SolverError(
@@ -456,13 +457,11 @@ def _settle(
         if previous is not None and abs(period - previous) < tol:
             break
         previous = period
-    else:
-        k = max_steps
     assert x_minus is not None  # max_steps >= 1
     if not swing or x_before is None:
         return x_minus, k, None
     try:
-        traj = integrate_swing(loop, loop.impact(x_before)[0], max_time)
+        traj = integrate_swing(loop, last_start, max_time)
     except SolverError as error:
         raise SolverError(
             f"Poincaré warm-up failed after {k - 1} steps: {error}", status=error.status
