@@ -117,6 +117,13 @@ def dynamics_cases() -> list[Case]:
         force = landing_datas[0].contact_force.linear
         return v, force, pin.getFrameJacobian(m, d, foot, lwa)[0:3:2] @ v
 
+    def raw_post_impact_velocity():
+        """The least a pinned state needs: extend q̇ (the stance foot's Jacobian), then the
+        impulse dynamics; no impulse, trailing foot, relabelling or checks."""
+        J = pin.computeFrameJacobian(m, d, qp, foot, lwa)
+        vp[0:2] = -J[0:3:2][:, cols] @ dq
+        return pin.impulseDynamics(m, d, qp, vp, landing, landing_datas, 0.0, prox)
+
     return [
         ("dynamics: M(q)", lambda: model.M(q), "<= 2x peer"),
         ("  peer: pin.crba (extended 7 x 7)", lambda: pin.crba(m, d, qp), ""),
@@ -167,6 +174,11 @@ def dynamics_cases() -> list[Case]:
         (
             "  peer: the same impact from raw calls (Jacobian, impulse, trailing foot)",
             raw_impact,
+            "",
+        ),
+        (
+            "  peer: Jacobian + pin.impulseDynamics (post-impact velocity only)",
+            raw_post_impact_velocity,
             "",
         ),
         ("dynamics: free_foot_acceleration", lambda: model.free_foot_acceleration(q, dq, u), ""),

@@ -550,9 +550,7 @@ class BipedModel:
         """
         q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
         if self.rooted is not None:
-            dq_plus, trailing, impulse, root_velocity = self.rooted.impact(q, dq)
-            dqe_plus = np.concatenate([root_velocity, dq_plus])
-            return self._impact_result(q, dqe_plus, impulse, trailing, friction)
+            return self._impact_result(q, *self.rooted.impact(q, dq), friction)
         # rocker feet: the KKT system of the arc's material contact point
         Jphi = self._prepare(q)
         J_landing = self.contact_point_jacobian(self._swing_foot, self.swing_pitch_gradient)
@@ -571,15 +569,16 @@ class BipedModel:
         """The :class:`Impact` of a landing (post-impact extended velocities ``dqe_plus``):
         relabels the state and checks the conditions."""
         index = self._relabel_index
+        tangential, normal = impulse.tolist()
         return Impact(
             q=q[index],
             dq=dqe_plus[2:][index],
             impulse=impulse,
             dq_extended=dqe_plus,
             trailing_foot_velocity=trailing,
-            normal_ok=bool(impulse[1] > 0),
-            friction_ok=bool(abs(impulse[0]) <= friction * impulse[1]),
-            liftoff_ok=bool(trailing[1] > 0),
+            normal_ok=normal > 0,
+            friction_ok=abs(tangential) <= friction * normal,
+            liftoff_ok=trailing.item(1) > 0,
         )
 
     def contact_point_jacobian(self, frame: int, pitch_gradient: np.ndarray) -> np.ndarray:

@@ -203,6 +203,11 @@ class StanceRootedModel:
         self._prox = pin.ProximalSettings(1e-12, 1e-12, 1)
         self._qf, self._vf = np.zeros(7), np.zeros(7)
         self._qf_theta, self._vf_theta = self._qf[2:], self._vf[2:]  # views: θ, θ̇ of the chain
+        self._post_impact = np.zeros((9, 7))
+        """Rows: the root's (hip's) velocity (its Jacobian, set per call), q̇ = T⁻¹ θ̇, the
+        stance foot's velocity, as linear maps of the free chain's velocity (x, z, θ̇)."""
+        self._post_impact[2:7, 2:] = _T_INV
+        self._post_impact[7:9, 0:2] = np.eye(2)
 
     def M(self, q: np.ndarray) -> np.ndarray:
         """M(q) (5 × 5) of the pinned model [kg·m²]: CRBA on the pinned chain, Tᵀ M_r(Tq) T."""
@@ -232,30 +237,30 @@ class StanceRootedModel:
         a = self.data.acom[0] - self._gravity
         return self.total_mass * np.array([a[0], a[2]])
 
-    def impact(
-        self, q: np.ndarray, dq: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def impact(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The perfectly inelastic landing of the swing foot (12), before relabelling: one
         impulse-dynamics call on the free chain.
 
         Returns:
-            (q̇⁺ (5,) [rad/s] in the pre-impact labels, the trailing (former stance) foot's
-            velocity (2,) [m/s], the landing foot's impulse (F^T, F^N) [N·s], the root's (hip's)
-            velocity (2,) [m/s]), in world x and z.
+            (q̇_e⁺ (7,): the post-impact extended velocities in the pre-impact labels (hip x,
+            z [m/s], then q̇ [rad/s]); the landing foot's impulse (F^T, F^N) [N·s]; the
+            trailing (former stance) foot's velocity (2,) [m/s]), in world x and z.
         """
-        qf, vf = self._qf, self._vf
         np.dot(_T, q, out=self._qf_theta)
         np.dot(_T, dq, out=self._vf_theta)
         v = pin.impulseDynamics(
             self.free_model,
             self.free_data,
-            qf,
-            vf,
+            self._qf,
+            self._vf,
             self._landing,
             self._landing_data,
             0.0,
             self._prox,
         )
-        impulse = np.array(self._landing_data[0].contact_force.linear[::2])  # not a view
-        J = pin.computeFrameJacobian(self.free_model, self.free_data, qf, self._root_frame, _LWA)
-        return _T_INV.dot(v[2:]), v[:2].copy(), impulse, J[0:3:2].dot(v)
+        # impulseDynamics leaves the joint Jacobians of the configuration in the data
+        J = pin.getFrameJacobian(self.free_model, self.free_data, self._root_frame, _LWA)
+        post = self._post_impact
+        post[0:2] = J[0:3:2]
+        y = post.dot(v)  # one product, so that each result owns its numbers
+        return y[:7], self.free_data.impulse_c[0:3:2].copy(), y[7:]
