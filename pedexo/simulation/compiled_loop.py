@@ -18,6 +18,11 @@ time: the step that reaches it ends there, and the step size carries over (the r
 is smooth within a tick). A tick whose check finds an event function already negative ends
 the batch before the tick, and the hybrid loop's own ``on_control_tick`` handles it.
 
+The tolerances are parameters of the batch (:class:`CompiledDormandPrince` ``rtol``,
+``atol``), and each attempt also returns its dense output and the phase θ at its end, which
+:attr:`CompiledDormandPrince.record` keeps for the exact Poincaré sensitivities
+(:func:`~pedexo.simulation.sensitivity.integrate_swing`).
+
 The CasADi function first runs in CasADi's virtual machine (no compiler needed). Once a loop
 has run :data:`COMPILE_AFTER` seconds of simulated time, or at once when its library is
 already cached, it is generated as C, compiled and cached by :mod:`pedexo.native` (the
@@ -51,6 +56,7 @@ __all__ = [
     "OPTIMIZATION",
     "CompiledDormandPrince",
     "CompiledLoop",
+    "Layout",
     "compiled_loop_for",
 ]
 
@@ -71,35 +77,35 @@ OPTIMIZATION = "-O2"
 _SKIPPED, _ACCEPTED, _REJECTED, _FIRED, _TICK_CHECK, _NONFINITE, _UNDERFLOW = range(7)
 
 
-class _Layout:
+class Layout:
     """Offsets of the carried state: t, y (10), f (10), g (8), h, rejected, done, tick, u (4)."""
 
     T, Y, F, G = 0, 1, 11, 21
     H = G + N_EVENTS
     REJ, DONE, TICK, U = H + 1, H + 2, H + 3, H + 4
     SIZE = U + 4
-    # one attempt's output: status, t, h_use, t_new, y (10), dense output Q (10 × 4), u (4)
+    # one attempt's output: status, t, h_use, t_new, y (10), dense output Q (10 × 4), u (4),
+    # the phase θ at the attempt's end
     O_STATUS, O_T, O_H, O_TN, O_Y, O_Q = 0, 1, 2, 3, 4, 14
     O_U = O_Q + 40
-    O_SIZE = O_U + 4
+    O_THETA = O_U + 4
+    O_SIZE = O_THETA + 1
+    # the parameters of a batch: t_end, the events' signs, the first tick time and the tick
+    # period (ticks at t0 + k period), rtol and atol
+    P_TEND, P_SIGN = 0, 1
+    P_TICK0 = P_SIGN + N_EVENTS
+    P_PERIOD, P_RTOL, P_ATOL = P_TICK0 + 1, P_TICK0 + 2, P_TICK0 + 3
+    P_SIZE = P_ATOL + 1
 
 
 class CompiledLoop:
     """The batch function of one closed loop (``machine``) and its helpers (see the module)."""
 
-    def __init__(
-        self,
-        cm: CompiledModel,
-        discrete: bool,
-        rtol: float,
-        atol: float,
-        max_step: float,
-        key: str = "",
-    ):
+    def __init__(self, cm: CompiledModel, discrete: bool, max_step: float, key: str = ""):
         self.model = cm
         self.discrete = discrete
         self.key = key
-        self.machine = self._machine(cm, discrete, rtol, atol, max_step)
+        self.machine = self._machine(cm, discrete, max_step)
         self.outputs = self._outputs(cm, discrete)
         self.backend = "casadi-vm"
         self.simulated = 0.0
@@ -149,8 +155,8 @@ class CompiledLoop:
 
         return torque
 
-    def _machine(self, cm: CompiledModel, discrete: bool, rtol, atol, max_step) -> ca.Function:
-        L = _Layout
+    def _machine(self, cm: CompiledModel, discrete: bool, max_step: float) -> ca.Function:
+        L = Layout
         torque = self._stage(cm, discrete)
         A = [np.asarray(RK45.A[s, :s], dtype=float) for s in range(6)]
         # the stages do not depend on time (the loop is autonomous): no nodes C
@@ -158,9 +164,10 @@ class CompiledLoop:
         safety, min_factor = DormandPrince.SAFETY, DormandPrince.MIN_FACTOR
         max_factor = DormandPrince.MAX_FACTOR
         state = ca.MX.sym("state", L.SIZE)
-        # parameters: t_end, signs (8), first tick time t0 and period (ticks t0 + k period)
-        par = ca.MX.sym("par", 3 + N_EVENTS)
-        t_end, sign, tick0, period = par[0], par[1 : 1 + N_EVENTS], par[-2], par[-1]
+        par = ca.MX.sym("par", L.P_SIZE)
+        t_end, sign = par[L.P_TEND], par[L.P_SIGN : L.P_SIGN + N_EVENTS]
+        tick0, period = par[L.P_TICK0], par[L.P_PERIOD]
+        rtol, atol = par[L.P_RTOL], par[L.P_ATOL]
         t, y, f = state[L.T], state[L.Y : L.Y + 10], state[L.F : L.F + 10]
         g, h, rej = state[L.G : L.G + N_EVENTS], state[L.H], state[L.REJ]
         tick, u = state[L.TICK], state[L.U : L.U + 4]
@@ -240,7 +247,8 @@ class CompiledLoop:
                 ca.if_else(underflow, _UNDERFLOW, _REJECTED),
             ),
         )
-        out = ca.vertcat(status, t, h_use, t_new, y, ca.vec(Q), u)
+        theta_new = cm.kinematics(y_new)[0]
+        out = ca.vertcat(status, t, h_use, t_new, y, ca.vec(Q), u, theta_new)
         attempt = ca.Function("attempt", [state, par], [new_state, out])
         skipped = ca.vertcat(_SKIPPED, ca.DM.zeros(L.O_SIZE - 1))
         done = state[L.DONE] > 0
@@ -303,9 +311,7 @@ def compiled_loop_for(model: Any, controller: Any, options: Any, h_min: float) -
     hit = _CACHE.pop(key, None)
     if hit is None:
         cm = CompiledModel(model, controller, options, h_min)
-        hit = CompiledLoop(
-            cm, options.discrete, options.rtol, options.atol, options.max_step, key=key
-        )
+        hit = CompiledLoop(cm, options.discrete, options.max_step, key=key)
     _CACHE[key] = hit
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.pop(next(iter(_CACHE)))
@@ -346,7 +352,7 @@ def _key(model: Any, controller: Any, options: Any, h_min: float) -> str:
         add(controller.feedforward_phases, controller.feedforward_torques, controller.impact_window)
     o = options
     add(o.discrete, o.friction, o.saturate, o.check_stance_force, o.ground_friction)
-    add(o.fall_pitch, o.scuff_tolerance, o.min_phase_rate, o.rtol, o.atol, o.max_step, h_min)
+    add(o.fall_pitch, o.scuff_tolerance, o.min_phase_rate, o.max_step, h_min)
     digest.update(f"{__version__}|{_SOURCE}".encode())  # (native adds CasADi and the compiler)
     return digest.hexdigest()
 
@@ -354,15 +360,30 @@ def _key(model: Any, controller: Any, options: Any, h_min: float) -> str:
 class CompiledDormandPrince:
     """:class:`~pedexo.simulation.integrators.DormandPrince` on a :class:`CompiledLoop`.
 
+    ``rtol``, ``atol``: the step-size control's tolerances (default the loop's options').
     Attributes as the Python loop's (``t``, ``steps``, ``rejected``, ``evaluations``); with a
     sampled controller also ``tick`` (the index of the next control tick, kept by the hybrid
     loop), ``tick0`` and ``period`` [s] (tick k is at ``tick0 + k period``). The held torques
     are the loop's ``u_hold``, which :meth:`run` reads at its start and leaves at its end.
     """
 
-    def __init__(self, compiled: CompiledLoop, loop: Any, tick0: float, period: float):
+    def __init__(
+        self,
+        compiled: CompiledLoop,
+        loop: Any,
+        tick0: float,
+        period: float,
+        *,
+        rtol: float | None = None,
+        atol: float | None = None,
+    ):
         self.compiled = compiled
         self.loop = loop
+        self.rtol = float(loop.options.rtol if rtol is None else rtol)
+        self.atol = float(loop.options.atol if atol is None else atol)
+        self.record: list[np.ndarray] | None = None
+        """When a list: each batch appends its accepted steps' output rows (``Layout.O_*``
+        columns; a step cut by an event ends at the event's time, ``O_TN``)."""
         self.h: float | None = None
         self.t = 0.0
         self.steps = 0
@@ -376,9 +397,9 @@ class CompiledDormandPrince:
         self.emit_many = None  # the hybrid loop's way to record many samples at once
         # the batch evaluates into these arrays (CasADi's buffers: no conversion per call);
         # CasADi stores matrices by columns: row k of an array is attempt k
-        L = _Layout
+        L = Layout
         self._state = np.zeros(L.SIZE)
-        self._par = np.zeros((BATCH, 3 + N_EVENTS))  # the same parameters for every attempt
+        self._par = np.zeros((BATCH, L.P_SIZE))  # the same parameters for every attempt
         self._next = np.zeros((BATCH, L.SIZE))
         self._out = np.zeros((BATCH, L.O_SIZE))
         self._buffer: Any
@@ -390,7 +411,7 @@ class CompiledDormandPrince:
 
     def run(self, t0, x0, t_end, observe, grid, emit):
         """Integrate; returns (t_stop, x_stop, index of the event that fired or −1)."""
-        L = _Layout
+        L = Layout
         loop = self.loop
         t, y = float(t0), np.array(x0, dtype=float)
         if t >= t_end:
@@ -406,8 +427,9 @@ class CompiledDormandPrince:
         state[L.REJ] = state[L.DONE] = 0.0
         state[L.TICK] = self.tick
         state[L.U : L.U + 4] = loop.u_hold if discrete else 0.0
-        par[:, 0], par[:, 1 : 1 + N_EVENTS] = t_end, loop.contact_sign
-        par[:, -2], par[:, -1] = self.tick0, self.period
+        par[:, L.P_TEND], par[:, L.P_SIGN : L.P_SIGN + N_EVENTS] = t_end, loop.contact_sign
+        par[:, L.P_TICK0], par[:, L.P_PERIOD] = self.tick0, self.period
+        par[:, L.P_RTOL], par[:, L.P_ATOL] = self.rtol, self.atol
         if self._grid[0] is not grid:
             self._grid = (grid, np.asarray(grid, dtype=float))
         grid = self._grid[1]
@@ -440,6 +462,8 @@ class CompiledDormandPrince:
             self.tick = int(nxt[L.TICK])
             if counts[_FIRED]:
                 return self._stop_at_event(steps, grid, i_grid, observe, emit)
+            if self.record is not None:
+                self.record.append(steps)  # a fresh array (boolean indexing copies)
             last_t = float(nxt[L.T])
             i_grid = self._emit(steps, grid, i_grid, last_t, emit)
             if nxt[L.DONE] > 0:
@@ -452,7 +476,7 @@ class CompiledDormandPrince:
     def _stop_at_event(self, steps, grid, i_grid, observe, emit):
         """Locate the event of the batch's last step (an event function crossed zero on it)
         with the Pinocchio event functions; returns as :meth:`run`."""
-        L = _Layout
+        L = Layout
         row = steps[-1]
         t_s, h_use, t_new = (float(v) for v in row[L.O_T : L.O_TN + 1])
         y_s = row[L.O_Y : L.O_Y + 10].copy()
@@ -463,11 +487,16 @@ class CompiledDormandPrince:
         g_s, g_new = observe(t_s, y_s), observe(t_new, y_new)
         crossing = [i for i in range(N_EVENTS) if g_new[i] < 0.0 <= g_s[i]]
         if not crossing:  # a sign within rounding of zero: end the segment at the step's end
+            if self.record is not None:
+                self.record.append(steps)
             self._emit(steps, grid, i_grid, t_new, emit)
             self.t = t_new
             return t_new, y_new, -1
         t_stop, event = locate_event(observe, crossing, y_s, Q, t_s, h_use, t_new)
         x_stop = y_new if t_stop == t_new else dense(y_s, Q, t_s, h_use, t_stop)
+        if self.record is not None:
+            steps[-1, L.O_TN] = t_stop
+            self.record.append(steps)
         self._emit(steps, grid, i_grid, t_stop, emit)
         self.t = t_stop
         return t_stop, x_stop, event
@@ -475,7 +504,7 @@ class CompiledDormandPrince:
     def _emit(self, steps: np.ndarray, grid: np.ndarray, i_grid: int, t_stop: float, emit) -> int:
         """Samples at the grid times in [first step's start, t_stop) from the dense outputs
         of the accepted steps (rows of ``steps``); returns the next grid index."""
-        L = _Layout
+        L = Layout
         if not len(steps) or i_grid >= len(grid):
             return i_grid
         j_end = int(np.searchsorted(grid, t_stop, side="left"))

@@ -152,8 +152,14 @@ class HybridRun:
         t_end: float,
         max_impacts: int | None,
         record_samples: bool,
+        *,
+        rtol: float | None = None,
+        atol: float | None = None,
     ):
+        """``rtol``, ``atol``: the integrator's tolerances (default the loop's options')."""
         o = loop.options
+        rtol = o.rtol if rtol is None else rtol
+        atol = o.atol if atol is None else atol
         self.loop = loop
         self.options = o
         self.t0, self.t_end = float(t0), float(t_end)
@@ -163,11 +169,12 @@ class HybridRun:
         self.integrator: DormandPrince | SolveIvp | CompiledDormandPrince
         if loop.compiled is not None:
             loop.compiled.will_run(self.t_end - self.t0)
+            period = 1.0 / cast(float, o.control_rate) if loop.discrete else 1.0
             self.integrator = CompiledDormandPrince(
-                loop.compiled, loop, t0, 1.0 / cast(float, o.control_rate) if loop.discrete else 1.0
+                loop.compiled, loop, t0, period, rtol=rtol, atol=atol
             )
         else:
-            self.integrator = make_integrator(loop.rhs, o.integrator, o.rtol, o.atol, o.max_step)
+            self.integrator = make_integrator(loop.rhs, o.integrator, rtol, atol, o.max_step)
         if isinstance(self.integrator, CompiledDormandPrince):
             self.integrator.emit_many = self.emit_many
         self.ticks_inside = isinstance(self.integrator, CompiledDormandPrince) and loop.discrete

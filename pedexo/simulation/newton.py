@@ -193,9 +193,10 @@ def fixed_point_exact(
             dz = np.linalg.solve(J - np.eye(n), -F)
         except np.linalg.LinAlgError:
             raise _failure("J − I is singular (an eigenvalue at 1)", J, residual) from None
-        # inexact Newton: far from the solution the map needs no more accuracy than 1e-5 of
-        # the residual (its error is ≈ 2 × rtol)
-        rtol_k = max(rtol, min(1e-6, 1e-5 * residual))
+        # inexact Newton: far from the solution the map needs no more accuracy than 1e-6 of
+        # the residual (its error on the rates is ≈ 1e2–1e3 × rtol), so that the next
+        # residual is the Newton step's, not the map's noise
+        rtol_k = max(rtol, min(1e-6, 1e-6 * residual))
         z_new, F_new, r_new, data_new = _damped_step(
             functools.partial(emap.value, rtol=rtol_k), z, dz, residual
         )

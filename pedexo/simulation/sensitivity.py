@@ -17,8 +17,9 @@ Dormand–Prince 5(4) pair (the coefficients and step-size control of
 every event function of :meth:`~pedexo.simulation.closed_loop.ClosedLoop.observe` as the
 hybrid loop does (contact checks, falls, scuffing, the phase rate; a failure is a
 :class:`~pedexo.errors.SolverError`), checks the landing impact, and keeps each step's dense
-output. :func:`swing_sensitivity` then integrates Φ with the classical Runge–Kutta method on
-that trajectory. The controllers' torques are piecewise polynomials of the phase: f is
+output: with the compiled inner loop, by running the hybrid loop itself for one step.
+:func:`swing_sensitivity` then integrates Φ with the classical Runge–Kutta method on that
+trajectory. The controllers' torques are piecewise polynomials of the phase: f is
 continuous at their knots (``phase_breakpoints``) but A jumps there, and a Runge–Kutta step
 across a jump of A is only first-order accurate. So Φ's steps end at the knot crossings
 (located on the dense output to 1e-13 s), and A is evaluated one-sided: with the phase given
@@ -39,7 +40,9 @@ from scipy.optimize import brentq
 
 from ..errors import SolverError
 from .closed_loop import ClosedLoop
+from .compiled_loop import CompiledDormandPrince, Layout
 from .events import CONTACT_OUTCOMES, ContactEpisodes, Event
+from .hybrid import HybridRun
 from .jacobians import ClosedLoopJacobian, StanceKinematics
 from .result import RunRecord
 
@@ -135,11 +138,13 @@ def integrate_swing(
 ) -> SwingTrajectory:
     """Integrate the closed loop's swing phase from x0 until the swing foot lands.
 
-    Dormand–Prince 5(4) on ``loop.rhs`` at ``rtol``, ``atol`` (default the loop's) and the
-    loop's ``max_step`` (the step-size control of :class:`scipy.integrate.RK45`, whatever the
-    loop's ``integrator``); the steps end at the controller's phase knots, predicted from θ,
-    θ̇, θ̈ (fewer rejected steps, and a clean dense output). The landing state is within
-    about 2 × rtol of a converged one on the 8-year-old's gaits (rtol 1e-5 to 1e-9).
+    Dormand–Prince 5(4) at ``rtol``, ``atol`` (default the loop's) and the loop's
+    ``max_step`` (the step-size control of :class:`scipy.integrate.RK45`, whatever the loop's
+    ``integrator``). A loop with a compiled inner loop (``loop.compiled``) runs its hybrid
+    loop for one step and keeps the compiled steps' dense output; otherwise the steps run on
+    ``loop.rhs`` here and end at the controller's phase knots, predicted from θ, θ̇, θ̈ (fewer
+    rejected steps). The landing state is within about 2 × rtol of a converged one on the
+    8-year-old's gaits (rtol 1e-5 to 1e-9); the two ways agree to about rtol.
 
     Raises:
         SolverError: the step fails as the hybrid loop would fail it (``status`` its
@@ -150,6 +155,8 @@ def integrate_swing(
     o = loop.options
     rtol = o.rtol if rtol is None else float(rtol)
     atol = o.atol if atol is None else float(atol)
+    if loop.compiled is not None:
+        return _compiled_swing(loop, x0, t_max, rtol, atol)
     max_step = o.max_step
     fun, observe = loop.rhs, loop.observe
     knots = _breakpoints(loop)
@@ -244,6 +251,44 @@ def integrate_swing(
         steps.append((t, h_use, t_new, y, Q, phase[0]))  # y, Q: fresh arrays, never written
         i_knot = max(i_knot + 1 if forced else i_knot, bisect.bisect_right(knot_list, phase[0]))
         t, y, f, g, h = t_new, y_new, f_new, g_new, h_next
+
+
+def _compiled_swing(
+    loop: ClosedLoop, x0: np.ndarray, t_max: float, rtol: float, atol: float
+) -> SwingTrajectory:
+    """:func:`integrate_swing` by the hybrid loop on the compiled inner loop: one step, its
+    checks and its landing impact are the hybrid loop's own."""
+    run = HybridRun(loop, 0.0, t_max, 1, False, rtol=rtol, atol=atol)
+    integrator = run.integrator
+    assert isinstance(integrator, CompiledDormandPrince)  # loop.compiled is set
+    record: list[np.ndarray] = []
+    integrator.record = record
+    rec = run.run(np.array(x0, dtype=float))
+    if not rec.impacts or rec.outcome != "completed":
+        raise _fail(rec.outcome, rec.detail or f"no impact within {t_max:.2f} s")
+    impact = rec.impacts[0]
+    L = Layout
+    rows = np.concatenate(record)
+    n = len(rows)
+    theta_end = rows[:, L.O_THETA].copy()
+    x_minus = np.array(impact["x_minus"], dtype=float)
+    theta_end[-1] = StanceKinematics(loop.model).update(x_minus[:5], x_minus[5:])[0]
+    return SwingTrajectory(
+        x0=np.array(x0, dtype=float),
+        t_start=rows[:, L.O_T].copy(),
+        h=rows[:, L.O_H].copy(),
+        t_end=rows[:, L.O_TN].copy(),
+        y=rows[:, L.O_Y : L.O_Y + 10].copy(),
+        Q=rows[:, L.O_Q : L.O_Q + 40].reshape(n, 4, 10).transpose(0, 2, 1).copy(),
+        theta_end=theta_end,
+        x_minus=x_minus,
+        time=float(impact["time"]),
+        step_length=float(impact["step_length"]),
+        impact=impact,
+        breakpoints=_breakpoints(loop),
+        rejected=integrator.rejected,
+        evaluations=integrator.evaluations,
+    )
 
 
 def _phase(kin: StanceKinematics, x: np.ndarray, f: np.ndarray) -> tuple[float, float, float]:

@@ -202,12 +202,15 @@ def poincare_analysis(
         rtol, atol: integrator tolerances of the map (for ``"fd"`` tight: the Jacobian is a
             difference quotient of it). For the 8-year-old's gait under the paper's PD law
             the finite-difference eigenvalues agree to 1e-4 between rtol 1e-9 and 1e-10, and
-            to 5e-4 at rtol 1e-8 with ``delta=1e-4``; the exact ones to 1e-8 between rtol
-            1e-8 and 1e-10 (default gait), and they are within 3e-6 of converged ones.
+            to 5e-4 at rtol 1e-8 with ``delta=1e-4``. The exact ones (default gait) agree
+            to 1e-8 between rtol 1e-8 and 1e-10 when the steps end at the controller's
+            knots (``compiled=False``); the compiled loop's steps cross the knots, where the
+            torques kink, and its exact spectral radius is within 3e-6 (rtol 1e-8), 2e-7
+            (1e-9) and 1e-8 (1e-10) of those.
         method: ``"exact"`` (default): damped Newton iterations with exact Jacobians from
             the sensitivities of :mod:`pedexo.simulation.sensitivity`; the steps are
             integrated by :func:`~pedexo.simulation.sensitivity.integrate_swing` (the hybrid
-            loop's integrator, events and checks, steps ended at the controller's knots),
+            loop's integrator, events and checks: the compiled loop when the loop has one),
             the warm-up at rtol 1e-6 (it only makes the guess; its last step is Newton's
             first). Rocker feet and saturated torques (kinks the variational equations do not
             follow) fall back to ``"fd"`` (``sensitivity["fallback"]`` says why). ``"fd"``:

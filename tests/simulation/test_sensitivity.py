@@ -18,7 +18,7 @@ from pedexo.simulation import SimOptions
 from pedexo.simulation.closed_loop import ClosedLoop
 from pedexo.simulation.controllers import FeedforwardPD, PhasePD
 from pedexo.simulation.hybrid import run_hybrid
-from pedexo.simulation.jacobians import ClosedLoopJacobian
+from pedexo.simulation.jacobians import ClosedLoopJacobian, StanceKinematics
 from pedexo.simulation.sensitivity import integrate_swing, swing_record, swing_sensitivity
 
 from ..conftest import default_gait, paper_gait
@@ -46,17 +46,32 @@ def _start(mode: str) -> np.ndarray:
     return rec.impacts[-1]["x_plus"]
 
 
-def test_the_step_is_the_hybrid_loops():
-    loop = _loop("default")
+@pytest.mark.parametrize("compiled", [False, True])
+def test_the_step_is_the_hybrid_loops(compiled):
+    """Python steps (knot-aligned) against the hybrid loop's Python integrator; the compiled
+    loop's step (which is the hybrid loop's run) against those Python steps."""
+    loop = _loop("default", compiled=compiled)
     x0 = _start("default")
     traj = integrate_swing(loop, x0, 1.5)
-    rec = run_hybrid(loop, x0, 0.0, 1.5, max_impacts=1)
+    python = _loop("default", compiled=False)
+    reference = integrate_swing(python, x0, 1.5) if compiled else None
+    rec = run_hybrid(python, x0, 0.0, 1.5, max_impacts=1)
     imp = rec.impacts[0]
-    # two Dormand–Prince runs at rtol 1e-9 on different step sequences (knot-aligned here)
+    # two Dormand–Prince runs at rtol 1e-9 on different step sequences
     np.testing.assert_allclose(traj.x_minus, imp["x_minus"], atol=1e-7)
     assert traj.time == pytest.approx(imp["time"], abs=1e-9)
     assert traj.step_length == pytest.approx(imp["step_length"], abs=1e-9)
-    assert traj.impact["valid"] and traj.rejected < 0.1 * traj.steps
+    assert traj.impact["valid"]
+    if reference is None:  # knot-aligned steps: few rejected
+        assert traj.rejected < 0.1 * traj.steps
+    else:  # the dense outputs of both agree along the step
+        for t in np.linspace(0.0, traj.time, 37):
+            np.testing.assert_allclose(traj.state(t), reference.state(t), atol=1e-7)
+        # the compiled θ at each step's end is Pinocchio's phase there
+        kin = StanceKinematics(loop.model)
+        for k in range(0, traj.steps, 97):
+            x = traj.dense(k, float(traj.t_end[k]))
+            assert traj.theta_end[k] == pytest.approx(kin.update(x[:5], x[5:])[0], abs=1e-12)
     # its record is the hybrid loop's: the same sample times, states, torques and forces
     mine = swing_record(loop, traj)
     assert mine.t[:-2] == rec.t[:-2] and mine.step == rec.step
