@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any
 
 from ._files import StagedFolder, jsonable, write_text_atomic
-from ._lazy import viz
 from ._version import __version__
 from .comparison import ModeResult, comparison_table
 from .dynamics import BipedModel
@@ -42,6 +41,7 @@ from .reproduce_modes import (
     device_mode,
     mujoco_walk,
     paper_mode,
+    save_playback,
     save_plots,
 )
 from .simulation import PoincareResult, Simulation
@@ -215,13 +215,14 @@ def _modes(
     sim, gait = default.simulation, default.gait
     result.files["gait"] = gait.save(folder / f"gait{tag}.json")
     result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
-    plots_job = None
+    there = " (in the second process)" if run.parallel else ""
+    plots_job = page_job = None
     if plots:
-        progress("[4/6] plots" + (" (in the second process)" if run.parallel else ""))
+        progress("[4/6] plots" + there)
         plots_job = run.submit(save_plots, sim, gait, folder / "plots")
     if html:
-        progress("[5/6] playback page")
-        result.files["html"] = viz().export_html(sim, folder / f"playback{tag}.html", ghost=True)
+        progress("[5/6] playback page" + there)
+        page_job = run.submit(save_playback, sim, folder / f"playback{tag}.html")
     if mujoco:
         walk, lines = mujoco_walk(model, gait, default_law(gait))
         for line in lines:
@@ -237,6 +238,8 @@ def _modes(
     if plots_job is not None:
         for name, path in plots_job.collect(progress).items():
             result.files[f"plot:{name}"] = path
+    if page_job is not None:
+        result.files["html"] = page_job.collect(progress)
     _mode_files(result, folder, tag)
 
 
