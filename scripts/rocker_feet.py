@@ -21,8 +21,12 @@ against Table 5 ± 2 SD; contact margins; the MuJoCo walk (μ 0.6, τ 3 ms, 12 s
 steady period and step length (E_h at the pre-impact states) against the gait's; and the
 assistance share (exoskeleton up to 21.1 N·m / 144 W / 5.9 N·m cycle RMS, child the rest).
 
+With ``basins=1``, also the device candidate solved cold and warm-started from the next
+younger age's cold solution (one :class:`~pedexo.gait.problem.GaitProblem`, the same build):
+objective, peak moment / normative peak, angle RMS and iterations of both.
+
 Run: ``.venv/bin/python scripts/rocker_feet.py [ages=6,8,11] [configs=point,rocker,...]
-[mujoco=12]``.
+[mujoco=12] [basins=1]``.
 """
 
 from __future__ import annotations
@@ -150,7 +154,7 @@ def report(r: dict) -> None:
 def main(argv: list[str]) -> int:
     args = dict(a.split("=", 1) for a in argv)
     ages = [float(a) for a in args.get("ages", "6,8,11").split(",")]
-    configs = args.get("configs", ",".join(CONFIGS)).split(",")
+    configs = [c for c in args.get("configs", ",".join(CONFIGS)).split(",") if c]
     mujoco_time = float(args.get("mujoco", "12"))
     for age in ages:
         for config in configs:
@@ -158,7 +162,36 @@ def main(argv: list[str]) -> int:
                 report(measure(age, config, mujoco_time))
             except pedexo.PedexoError as error:
                 print(f"age {age:g} {config}: FAILED {error}", flush=True)
+    if args.get("basins") == "1":
+        basins(ages)
     return 0
+
+
+def basins(ages: list[float]) -> None:
+    """The device candidate cold and warm-started from the next younger age's cold gait."""
+    print(
+        "# cold start vs warm start from the next younger age's device gait (GaitProblem, the "
+        "same build): objective, peak moment / normative, angles RMS (deg), iterations"
+    )
+    problem = pedexo.GaitProblem(pedexo.GaitOptions.device())
+    norm = normative_moments()
+    previous = None
+    for age in sorted(ages):
+        child = pedexo.Child.from_age(age)
+        model = pedexo.BipedModel.from_child(child, pedexo.fit_exoskeleton(child), foot="rocker")
+        normative = np.array([norm[j]["peak"] for j in JOINTS]) * child.mass
+        runs = [("cold", None)] + ([("warm", previous)] if previous is not None else [])
+        for kind, initial in runs:
+            gait = problem.solve(model, child, initial=initial)  # Free speed
+            if kind == "cold":
+                cold = gait
+            print(
+                f"{age:g} {kind}: obj {gait.stats['objective']:.5f} "
+                f"mom {np.round(gait.peak_torques() / normative, 2)} "
+                f"rms {np.round(gait.rms_to_reference(), 1)} it {gait.stats['iterations']}",
+                flush=True,
+            )
+        previous = cold
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import trapezoid
 
+from ..conventions import ACTUATED
 from ..fitting import actuator
 from .schwartz import schwartz_curve
 
@@ -63,7 +64,7 @@ def normative_moments(speed: str = "Free") -> dict[str, dict[str, float]]:
                 "peak": float(np.max(np.abs(m))),
                 "rms": float(np.sqrt(trapezoid(m**2, c) / (c[-1] - c[0]))),
             }
-    return {k: out[k] for k in ("stance_hip", "stance_knee", "swing_hip", "swing_knee")}
+    return {k: out[k] for k in ACTUATED}
 
 
 def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, float]:
@@ -74,10 +75,7 @@ def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, 
     knee, 0.26 N·m/kg at free speed) costs as much at its peak as the stance hip at its own
     (0.73 N·m/kg). Free speed: (1.90, 7.44, 2.56, 14.7) [-]."""
     peaks = normative_moments(speed)
-    w = [
-        1.0 / peaks[k]["peak"] ** 2
-        for k in ("stance_hip", "stance_knee", "swing_hip", "swing_knee")
-    ]
+    w = [1.0 / peaks[k]["peak"] ** 2 for k in ACTUATED]
     return (w[0], w[1], w[2], w[3])
 
 

@@ -160,7 +160,8 @@ def optimize_multidomain_gait(
     started = time.perf_counter()
     sym = BipedCasadi(model)
     ds = DoubleSupportCasadi(sym)
-    tr = MultiDomainTranscription(model, sym, ds, reference, bounds, events, opts)
+    torque_bounds = o.joint_torque_bounds(child.mass, speed)
+    tr = MultiDomainTranscription(model, sym, ds, reference, bounds, events, opts, torque_bounds)
     nlp = {"x": tr.x, "f": tr.objective, "g": tr.g}
     ipopt: dict[str, Any] = {
         "max_iter": int(o.max_iter),

@@ -120,8 +120,13 @@ class MultiDomainTranscription:
         bounds: dict[str, tuple[float, float]],
         events: dict[str, tuple[float, float]],
         options: DoubleSupportOptions,
+        torque_bounds: np.ndarray | None = None,
     ):
+        """``torque_bounds``: |u_i| bounds (4,) [N·m] (:meth:`GaitOptions.joint_torque_bounds`
+        of the child; default the gait options' ``torque_limit`` alone)."""
         o = options.gait
+        if torque_bounds is None:
+            torque_bounds = o.joint_torque_bounds(None)
         self.options = options
         self.ss = Radau(knots(o), degree=o.degree)
         ds_knots = knots(dataclasses.replace(o, nodes=options.ds_nodes))
@@ -259,9 +264,9 @@ class MultiDomainTranscription:
         vmax = o.max_velocity
         if budget is not None and budget.speed is not None:
             vmax = min(vmax, budget.speed)
-        peak = np.inf if budget is None or budget.peak is None else budget.peak
-        if o.torque_limit is not None:
-            peak = min(peak, o.torque_limit)
+        peak = np.minimum(
+            torque_bounds, np.inf if budget is None or budget.peak is None else budget.peak
+        )
 
         def box(n):
             lo, hi = np.full((n, 1), -inf), np.full((n, 1), inf)
@@ -269,7 +274,7 @@ class MultiDomainTranscription:
             lo[1:5, 0], hi[1:5, 0] = lower, upper
             lo[5, 0], hi[5, 0] = -o.max_velocity, o.max_velocity
             lo[6:10], hi[6:10] = -vmax, vmax
-            lo[15:19], hi[15:19] = -peak, peak
+            lo[15:19, 0], hi[15:19, 0] = -peak, peak
             return lo, hi
 
         lo_d, hi_d = box(NZ_DS)

@@ -103,7 +103,12 @@ class Transcription:
         reference: ReferenceGait,
         bounds: dict[str, tuple[float, float]],
         options: GaitOptions,
+        torque_bounds: np.ndarray | None = None,
     ):
+        """``torque_bounds``: |u_i| bounds (4,) [N·m] (:meth:`GaitOptions.joint_torque_bounds`
+        of the child; default ``options.torque_limit`` alone)."""
+        if torque_bounds is None:
+            torque_bounds = options.joint_torque_bounds(None)
         self.options = options
         self.scheme = scheme = collocation(options)
         self.tau = scheme.tau
@@ -215,8 +220,7 @@ class Transcription:
         lo[1:5] = lower[:, None]
         hi[1:5] = upper[:, None]
         lo[5:10], hi[5:10] = -options.max_velocity, options.max_velocity
-        if options.torque_limit is not None:
-            lo[15:19], hi[15:19] = -options.torque_limit, options.torque_limit
+        lo[15:19], hi[15:19] = -torque_bounds[:, None], torque_bounds[:, None]
         if options.bound_step_period:
             T_low, T_high = bounds["step_period"]
         else:
@@ -304,7 +308,8 @@ def direct_solution(
     opts = options if options is not None else GaitOptions()
     reference = reference_gait(speed)
     bounds = spatiotemporal(child.leg_length, speed).bounds(opts.n_sd)
-    tr = Transcription(model, BipedCasadi(model), reference, bounds, opts)
+    torque_bounds = opts.joint_torque_bounds(child.mass, speed)
+    tr = Transcription(model, BipedCasadi(model), reference, bounds, opts, torque_bounds)
     progress = Progress(tr.x.numel(), tr.g.numel())
     progress.reset(report, tr.lbg, tr.ubg)
     nlp = {"x": tr.x, "f": tr.objective, "g": tr.g}

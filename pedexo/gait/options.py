@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ..conventions import DEFAULT_GROUND_FRICTION
+from ..conventions import ACTUATED, DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError
-from .budget import normative_torque_weights
+from .budget import normative_moments, normative_torque_weights
 
 __all__ = ["METHODS", "GaitOptions"]
 
@@ -79,6 +79,11 @@ class GaitOptions:
         n_sd: spatiotemporal bounds are mean ± n_sd × SD (Table 5).
         bound_step_period: also bound the step period (else only length and speed).
         torque_limit: |u| bound [N·m]; ``None``: off (as in the paper).
+        max_moment_ratio: bound of each joint's |u_i| as a multiple of the child's normative
+            peak moment there: Schwartz 2008's peak [N·m/kg] of stance hip, stance knee, swing
+            hip and swing knee (stance the first half of the leg's cycle) at the reference's
+            speed group, times the child's mass (:meth:`joint_torque_bounds`; the lower of it
+            and ``torque_limit`` applies). ``None``: off.
         min_normal_force: lower bound of the stance-foot normal force [N].
         min_phase_rate: lower bound of dθ/dt [m/s] (θ strictly increasing).
         min_liftoff_velocity: trailing-foot vertical velocity after impact ≥ this [m/s].
@@ -107,6 +112,7 @@ class GaitOptions:
     n_sd: float = 2.0
     bound_step_period: bool = True
     torque_limit: float | None = None
+    max_moment_ratio: float | None = None
     min_normal_force: float = 0.0
     min_phase_rate: float = 0.05
     min_liftoff_velocity: float = 0.0
@@ -144,6 +150,10 @@ class GaitOptions:
         OutOfRangeError.check("n_sd", self.n_sd, 0.0, 6.0, "")
         if self.torque_limit is not None:
             OutOfRangeError.check("torque_limit", self.torque_limit, 0.0, 1e4, "N m", low_open=True)
+        if self.max_moment_ratio is not None:
+            OutOfRangeError.check(
+                "max_moment_ratio", self.max_moment_ratio, 0.0, 100.0, "", low_open=True
+            )
         OutOfRangeError.check("torque_regularization", self.torque_regularization, 0.0, 1.0, "")
         OutOfRangeError.check("min_normal_force", self.min_normal_force, 0.0, 1e4, "N")
         OutOfRangeError.check(
@@ -168,6 +178,19 @@ class GaitOptions:
         _check_integer("max_iter", self.max_iter, 1, 100000)
         OutOfRangeError.check("tol", self.tol, 1e-14, 1.0, "", tolerance=0.0)
         return self
+
+    def joint_torque_bounds(self, mass: float | None, speed: str = "Free") -> np.ndarray:
+        """The |u_i| bound of each actuated joint (4,) [N·m] (stance hip, stance knee, swing
+        hip, swing knee) of ``torque_limit`` and ``max_moment_ratio`` × the normative peak
+        moment at ``speed`` × ``mass`` (the child's [kg]); inf where neither applies."""
+        bound = np.full(4, np.inf if self.torque_limit is None else float(self.torque_limit))
+        if self.max_moment_ratio is None:
+            return bound
+        if mass is None:
+            raise InvalidInputError("mass", mass, "the child's mass for max_moment_ratio")
+        peaks = normative_moments(speed)
+        normative = np.array([peaks[joint]["peak"] for joint in ACTUATED]) * mass
+        return np.minimum(bound, self.max_moment_ratio * normative)
 
     def _check_friction(self) -> None:
         """The ground's μ, and the NLP's μ_d at most μ (the one changed from its default is
@@ -248,14 +271,17 @@ class GaitOptions:
         normative peak moments (:func:`~pedexo.gait.budget.normative_torque_weights`), the
         stance normal force at most 1.2 m g (m the model's mass, child and exoskeleton), and a
         no-lift-off margin of 2 m/s² (at 1 m/s² the stance rocker of a 6-year-old lifts off
-        in MuJoCo just before the touchdown; a larger margin costs stance-hip torque). At
-        ages 6 and 8 its peak hip and knee moments are within 1.5× the normative peaks and
-        its vertical ground force within 1.4 times the child's weight, not at age 11
+        in MuJoCo just before the touchdown; a larger margin costs stance-hip torque), and
+        each joint's torque at most 1.45 times the child's normative peak moment
+        (``max_moment_ratio``; the feet issue's target is 1.5, and the closed loop's feedback
+        adds a little). Without that bound the 10- and 11-year-olds' optima load the stance
+        hip to about 1.85 times its normative peak; with it they reach a lower objective
         (``scripts/rocker_feet.py configs=device``)."""
         device = {
             "torque_weights": normative_torque_weights(),
             "max_normal_force_fraction": 1.2,
             "min_liftoff_margin": 2.0,
+            "max_moment_ratio": 1.45,
         }
         return cls.from_overrides({**device, **overrides})
 

@@ -348,10 +348,18 @@ class ParametricTranscription:
         )
 
     def bounds(
-        self, model: BipedModel, table5: dict[str, tuple[float, float]], options: GaitOptions
+        self,
+        model: BipedModel,
+        table5: dict[str, tuple[float, float]],
+        options: GaitOptions,
+        torque_bounds: np.ndarray | None = None,
     ) -> Bounds:
         """Variable and constraint bounds of one solve: ``options``' bound fields, the
-        model's joint limits and weight, the child's Table 5 step length and period."""
+        model's joint limits and weight, the child's Table 5 step length and period, and the
+        |u_i| bounds ``torque_bounds`` (4,) [N·m] (:meth:`GaitOptions.joint_torque_bounds` of
+        the child; default ``options.torque_limit`` alone)."""
+        if torque_bounds is None:
+            torque_bounds = options.joint_torque_bounds(None)
         inf, P, nz = np.inf, self.P, self.nz
         weight = model.total_mass * model.g
         min_normal = max(options.min_normal_force, options.min_normal_force_fraction * weight)
@@ -396,8 +404,7 @@ class ParametricTranscription:
         lower, upper = model.joint_limits()
         lo_z[:, 1:5], hi_z[:, 1:5] = lower, upper
         lo_z[:, 5:10], hi_z[:, 5:10] = -options.max_velocity, options.max_velocity
-        if options.torque_limit is not None:
-            lo_z[:, 15:19], hi_z[:, 15:19] = -options.torque_limit, options.torque_limit
+        lo_z[:, 15:19], hi_z[:, 15:19] = -torque_bounds, torque_bounds
         T_low, T_high = table5["step_period"] if options.bound_step_period else (0.15, 2.0)
         return Bounds(
             np.concatenate([[T_low], lo_z.ravel()]),

@@ -95,6 +95,7 @@ _BOUND_ONLY: dict[str, Any] = {
     "n_sd": 2.0,
     "bound_step_period": True,
     "torque_limit": None,
+    "max_moment_ratio": None,
     "min_normal_force": 0.0,
     "min_normal_force_fraction": 0.0,
     "max_normal_force_fraction": None,
@@ -341,7 +342,8 @@ class GaitProblem:
         built, new = built_problem(passes[0], model)
         build_time = built.build_time if new else 0.0
         tr = built.transcription
-        bounds = tr.bounds(model, table5, opts)
+        torque_bounds = opts.joint_torque_bounds(child.mass, speed)
+        bounds = tr.bounds(model, table5, opts, torque_bounds)
         p = tr.parameters(built.sym, model, reference, table5)
         solve_started = time.perf_counter()
         warm = initial is not None
@@ -370,7 +372,7 @@ class GaitProblem:
                 solve_started += time.perf_counter() - again if new else 0.0
                 first = np.asarray(sol["x"]).ravel()
                 tr = built.transcription
-                bounds = tr.bounds(model, table5, opts)
+                bounds = tr.bounds(model, table5, opts, torque_bounds)
                 x0 = np.concatenate(
                     [first[:1], np.hstack([Z, np.zeros((tr.P, tr.nz - 19))]).ravel()]
                 )
@@ -385,13 +387,18 @@ class GaitProblem:
         if not stats.get("success", False) or max_violation > 1e-5:
             details = "; ".join(f"{name} by {amount:.3g}" for name, amount in worst)
             hint = ""
-            if opts.torque_limit is not None:
+            if np.isfinite(torque_bounds).any():
+                if np.all(torque_bounds == torque_bounds[0]):
+                    limits = f"torque limit of {torque_bounds[0]:g} N m is"
+                else:  # per joint: max_moment_ratio
+                    per_joint = "/".join(f"{b:.3g}" for b in torque_bounds)
+                    limits = f"torque bounds of {per_joint} N m (per joint) are"
                 hint = (
-                    f"; the torque limit of {opts.torque_limit:g} N m is the likely cause: "
-                    "no gait meets the other constraints within it (raise it, or relax the "
-                    "contact margins)"
+                    f"; the {limits} the likely cause: no gait meets the other constraints "
+                    "within them (raise torque_limit or max_moment_ratio, or relax the contact "
+                    "margins)"
                     if status in _INFEASIBLE
-                    else f"; the torque limit of {opts.torque_limit:g} N m may be the cause"
+                    else f"; the {limits} possibly the cause"
                 )
             raise SolverError(
                 f"gait optimization failed: IPOPT status {status!r} after "

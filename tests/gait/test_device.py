@@ -20,8 +20,45 @@ def test_device_options():
     options = GaitOptions.device(n_sd=1.5)
     assert options.torque_weights == normative_torque_weights()
     assert options.max_normal_force_fraction == 1.2 and options.n_sd == 1.5
+    assert options.max_moment_ratio == 1.45
     with pytest.raises(pedexo.OutOfRangeError, match="max_normal_force_fraction"):
         GaitOptions.device(max_normal_force_fraction=-1.0)
+    with pytest.raises(pedexo.OutOfRangeError, match="max_moment_ratio"):
+        GaitOptions.device(max_moment_ratio=0.0)
+
+
+def test_joint_torque_bounds_are_the_normative_peaks_times_the_ratio():
+    """The feet issue's normative peaks at free speed [N·m/kg] (stance hip, stance knee, swing
+    hip, swing knee: 0.725, 0.367, 0.625, 0.260) × the ratio × the child's mass; the lower of
+    that and the torque limit per joint."""
+    issue = np.array([0.725, 0.367, 0.625, 0.260])
+    bounds = GaitOptions(max_moment_ratio=1.5).joint_torque_bounds(31.6)
+    np.testing.assert_allclose(bounds, 1.5 * issue * 31.6, rtol=5e-3)
+    limited = GaitOptions(max_moment_ratio=1.5, torque_limit=21.1).joint_torque_bounds(31.6)
+    np.testing.assert_allclose(limited, np.minimum(21.1, 1.5 * issue * 31.6), rtol=5e-3)
+    assert np.all(GaitOptions().joint_torque_bounds(None) == np.inf)
+    with pytest.raises(pedexo.InvalidInputError, match="mass"):
+        GaitOptions(max_moment_ratio=1.5).joint_torque_bounds(None)
+
+
+def test_the_moment_bound_keeps_the_11_year_old_within_the_target():
+    """Without ``max_moment_ratio`` the 11-year-old's device optimum loads the stance hip to
+    about 1.85× its normative peak; with the device's 1.45 every joint is within the 1.5×
+    target (Schwartz's moments scaled to the child's mass, computed from the gait), at a lower
+    objective: the bound leads IPOPT to a better local optimum, it does not cost tracking."""
+    bounded = device_gait(11)
+    child = pedexo.Child.from_age(11)
+    free = pedexo.optimize_gait(
+        bounded.model, child, options=GaitOptions.device(max_moment_ratio=None)
+    )
+    for gait, within in ((bounded, True), (free, False)):
+        comparison = pedexo.compare_to_normative(gait)
+        ratios = [comparison.row("moment", joint).peak_ratio for joint in JOINTS]
+        assert (max(ratios) <= 1.5) == within, ratios
+    bound = GaitOptions.device().joint_torque_bounds(child.mass)
+    assert np.all(np.max(np.abs(bounded.u), axis=0) <= bound * (1 + 1e-6))
+    assert bounded.stats["objective"] < free.stats["objective"]
+    assert bounded.contact_valid()
 
 
 def test_device_gait_meets_the_moment_and_force_targets_at_age_8():
