@@ -162,7 +162,14 @@ def _add_foot_arguments(p: argparse.ArgumentParser, device: bool = False) -> Non
         "--rocker-radius",
         type=float,
         metavar="R",
-        help="rocker foot radius [m] (default 0.3 x leg length; only with --foot rocker)",
+        help="rocker foot radius [m] (default 0.20 x height; only with --foot rocker)",
+    )
+    p.add_argument(
+        "--rocker-offset",
+        type=float,
+        metavar="D",
+        help="the rocker arc's centre in front of the shank axis [m] (default 0.1 foot "
+        "lengths; only with --foot rocker)",
     )
 
 
@@ -182,6 +189,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         ros2_control=args.ros2_control,
         foot=args.foot,
         rocker_radius=args.rocker_radius,
+        rocker_offset=args.rocker_offset,
     )
     if target in (None, "-"):
         sys.stdout.write(urdf)
@@ -222,7 +230,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     reference_gait(args.speed)  # an unknown speed group too
     child, fit = _child_and_fit(args)
     foot = args.foot or ("rocker" if args.device else "point")
-    model = BipedModel.from_child(child, fit, foot=foot, rocker_radius=args.rocker_radius)
+    model = BipedModel.from_child(
+        child, fit, foot=foot, rocker_radius=args.rocker_radius, rocker_offset=args.rocker_offset
+    )
     out.say(f"optimizing one step of {child.describe()}; {fit.describe()}")
     out.say(f"{'iter':>4s}  {'objective':>12s}  {'infeasibility':>13s}")
 

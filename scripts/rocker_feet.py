@@ -3,14 +3,16 @@
 Per age (6, 8, 11 by default) and per configuration:
 
 * ``point``: today's default gait (point feet, contact-valid, instantaneous double support);
-* ``rocker``: rocker feet (``foot="rocker"``, radius 0.3 × leg length), default options with a
+* ``rocker``: rocker feet (``foot="rocker"``: radius 0.20 H, the arc's centre 0.1 foot lengths in
+  front of the shank axis, ``urdf/config/child.yaml``), default options with a
   no-lift-off margin of 6 m/s² (at the default 1 m/s² the stance rocker lifts off in MuJoCo
   just before the touchdown);
 * ``rocker-gentle``: the same with |u| ≤ 30 N·m and a gentler touchdown (|v_x| ≤ 0.5,
   −v_z ≤ 0.25 m/s), which brings the MuJoCo period back to the rigid one;
 * ``device``: rocker feet with the torque term weighted by the normative peak moments
-  (``torque_weights=normative_torque_weights()``), F_N ≤ 1.2 m g (the model's weight, child
-  and exoskeleton) and a no-lift-off margin of 2 m/s² (``GaitOptions.device()``):
+  (``torque_weights=normative_torque_weights()``) and scaled to the child's mass, F_N ≤ 1.2 m g
+  (the model's weight, child and exoskeleton), a no-lift-off margin of 2 m/s² and each torque
+  within 1.45× the child's normative peak (``GaitOptions.device()``):
   the candidate device mode of the feet issue.
 
 Printed: optimization time; peak and RMS torques and peak / normative peak (Schwartz, stance =

@@ -14,7 +14,10 @@
   Arguments: age [yr] (used when height is empty), height [m] and mass [kg] of a measured
   child, child_thigh_length / child_shank_length / child_hip_width [m] measured segment
   dimensions (else Winter's fractions of the height), hip_width / thigh_length [m] frame
-  settings, exo (true: the child in the exoskeleton, false: the child alone).
+  settings, exo (true: the child in the exoskeleton, false: the child alone), foot (point: the
+  paper's point feet; rocker: circular-arc feet of radius rocker_radius [m] whose centre is
+  rocker_offset [m] in front of the shank axis, by default 0.20 H and 0.1 foot lengths,
+  config/child.yaml, rocker).
 
   Consumers: base (floating: the massless base_link at the hip axis is the root, for a floating
   base added by the simulator, e.g. pedexo's planar root x, z, pitch; fixed: a world link
@@ -39,6 +42,7 @@
   <xacro:arg name="exo" default="true"/>
   <xacro:arg name="foot" default="point"/>
   <xacro:arg name="rocker_radius" default=""/>
+  <xacro:arg name="rocker_offset" default=""/>
   <xacro:arg name="base" default="floating"/>
   <xacro:arg name="transmissions" default="false"/>
   <xacro:arg name="ros2_control" default="false"/>

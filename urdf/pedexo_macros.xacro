@@ -53,8 +53,9 @@
 
   <!-- The rocker foot (foot:=rocker; child.yaml, rocker): a circular arc of radius
        rocker_radius under the shank, rolling on the ground. The foot frame is the arc's centre,
-       rocker_radius above the shank tip on the shank axis, so the arc's lowest point is the
-       point foot when the shank is vertical. Collision: a cylinder (axis y) of that radius,
+       rocker_radius above the shank tip and rocker_offset in front of the shank axis, so the
+       arc's lowest point is rocker_offset ahead of the point foot when the shank is vertical
+       (the roll-over shape lies in front of the ankle). Collision: a cylinder (axis y) of that radius,
        which touches flat ground at its lowest point like the arc (MuJoCo, Bullet and Drake
        collide cylinders with planes). -->
   <xacro:property name="foot_type" value="${xacro.arg('foot')}"/>
@@ -62,8 +63,9 @@
     ${xacro.fatal("foot:=" + foot_type + " is invalid: expected point or rocker")}
   </xacro:if>
   <xacro:property name="rocker" value="${foot_type == 'rocker'}"/>
-  <xacro:property name="rocker_radius" value="${float(xacro.arg('rocker_radius')) if xacro.arg('rocker_radius') != '' else cfg['rocker']['radius_fraction'] * (seg['thigh']['length_fraction'] + seg['shank']['length_fraction']) * height}"/>
+  <xacro:property name="rocker_radius" value="${float(xacro.arg('rocker_radius')) if xacro.arg('rocker_radius') != '' else cfg['rocker']['radius_fraction'] * height}"/>
   <xacro:property name="foot_length" value="${cfg['rocker']['foot_length_fraction'] * height}"/>
+  <xacro:property name="rocker_offset" value="${float(xacro.arg('rocker_offset')) if xacro.arg('rocker_offset') != '' else cfg['rocker']['offset_fraction'] * foot_length}"/>
 
   <!-- Looks: the child semi-transparent, the exoskeleton metallic. -->
   <xacro:property name="colors" value="${dict(skin='0.96 0.78 0.66 0.45', aluminium='0.72 0.74 0.78 1.0', actuator='0.15 0.15 0.17 1.0')}"/>
@@ -236,7 +238,7 @@
       </visual>
     </link>
     <joint name="${side}_foot_joint" type="fixed">  <!-- point foot at the shank tip, or the rocker's centre -->
-      <origin xyz="0 0 ${-shank_length_child + (rocker_radius if rocker else 0)}" rpy="0 0 0"/>
+      <origin xyz="${rocker_offset if rocker else 0} 0 ${-shank_length_child + (rocker_radius if rocker else 0)}" rpy="0 0 0"/>
       <parent link="${side}_shank"/>
       <child link="${side}_foot"/>
     </joint>

@@ -201,11 +201,13 @@ class BipedModel:
         exo: bool = True,
         foot: str = "point",
         rocker_radius: float | None = None,
+        rocker_offset: float | None = None,
     ) -> BipedModel:
         """Render the fitted URDF of ``child`` (see :func:`pedexo.build_urdf`) and load it."""
-        return cls.from_urdf(
-            build_urdf(child, fit, exo=exo, foot=foot, rocker_radius=rocker_radius)
+        urdf = build_urdf(
+            child, fit, exo=exo, foot=foot, rocker_radius=rocker_radius, rocker_offset=rocker_offset
         )
+        return cls.from_urdf(urdf)
 
     def with_armature(self, armature: float) -> BipedModel:
         """The same biped with ``armature`` [kg·m²] added to the inertia of each actuated joint

@@ -3,8 +3,9 @@
 A rocker foot is an arc of radius R [m] whose centre C is the foot frame of a pedexo URDF built
 with ``foot="rocker"`` (:func:`pedexo.build_urdf`). Rolling puts the material contact point P,
 the arc's lowest point, at rest, C at height R, and moves C forward by R φ when the shank's
-absolute pitch φ (about +y) grows by φ. With R = 0 it is the paper's point foot. Rocker radius
-0.3 × leg length follows Hansen, Childress & Knox (2004) and Adamczyk, Collins & Kuo (2006).
+absolute pitch φ (about +y) grows by φ, wherever C sits on the shank (the default arc's centre
+is in front of the shank axis: the children's roll-over shape, ``urdf/config/child.yaml``).
+With R = 0 it is the paper's point foot.
 
 This module holds the geometry shared by :class:`~pedexo.dynamics.BipedModel` and
 :class:`~pedexo.dynamics.PinnedDynamics`: the radius of a URDF, the Jacobian of P, and the

@@ -40,6 +40,7 @@ def xacro_args(
     ros2_control: bool = False,
     foot: str = "point",
     rocker_radius: float | None = None,
+    rocker_offset: float | None = None,
 ) -> dict[str, str]:
     """The xacro arguments that render ``child`` in the frame ``fit``.
 
@@ -71,10 +72,9 @@ def xacro_args(
     args.update(flags)
     if foot not in ("point", "rocker"):
         raise InvalidInputError("foot", foot, "'point' or 'rocker'")
-    if foot == "point" and rocker_radius is not None:
-        raise InvalidInputError(
-            "rocker radius", rocker_radius, "none with point feet (foot='rocker')"
-        )
+    for name, value in (("rocker radius", rocker_radius), ("rocker offset", rocker_offset)):
+        if foot == "point" and value is not None:
+            raise InvalidInputError(name, value, "none with point feet (foot='rocker')")
     if foot != "point":  # point-footed URDFs stay as they were
         args["foot"] = foot
         if rocker_radius is not None:
@@ -87,6 +87,11 @@ def xacro_args(
                 "at most the leg length",
             )
             args["rocker_radius"] = repr(float(radius))
+        if rocker_offset is not None:
+            offset = OutOfRangeError.check(
+                "rocker offset", rocker_offset, -0.2, 0.2, "m", "forward of the shank axis"
+            )
+            args["rocker_offset"] = repr(float(offset))
     return args
 
 
@@ -112,6 +117,7 @@ def build_urdf(
     ros2_control: bool = False,
     foot: str = "point",
     rocker_radius: float | None = None,
+    rocker_offset: float | None = None,
 ) -> str:
     """The URDF of ``child`` wearing the exoskeleton set to ``fit`` (default: fitted).
 
@@ -125,7 +131,9 @@ def build_urdf(
             inertia, which gives the actuator's reflected inertia).
         ros2_control: add a ``<ros2_control>`` system for the four actuated joints.
         foot: ``"point"`` (the paper's point feet) or ``"rocker"`` (circular-arc feet of
-            radius ``rocker_radius`` [m], default 0.3 × leg length; ``urdf/config/child.yaml``).
+            radius ``rocker_radius`` [m], default 0.20 × height, whose centre is
+            ``rocker_offset`` [m] in front of the shank axis, default 0.1 foot lengths: the
+            children's roll-over shape, ``urdf/config/child.yaml``).
 
     Returns:
         The URDF document as a string (x forward, y left, z up; SI units). Its first comment
@@ -140,6 +148,7 @@ def build_urdf(
         ros2_control=ros2_control,
         foot=foot,
         rocker_radius=rocker_radius,
+        rocker_offset=rocker_offset,
     )
     with _XACRO_LOCK:
         try:

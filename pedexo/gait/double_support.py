@@ -161,7 +161,10 @@ def optimize_multidomain_gait(
     sym = BipedCasadi(model)
     ds = DoubleSupportCasadi(sym)
     torque_bounds = o.joint_torque_bounds(child.mass, speed)
-    tr = MultiDomainTranscription(model, sym, ds, reference, bounds, events, opts, torque_bounds)
+    scale = o.torque_scale(child.mass)
+    tr = MultiDomainTranscription(
+        model, sym, ds, reference, bounds, events, opts, torque_bounds, scale
+    )
     nlp = {"x": tr.x, "f": tr.objective, "g": tr.g}
     ipopt: dict[str, Any] = {
         "max_iter": int(o.max_iter),

@@ -121,9 +121,11 @@ class MultiDomainTranscription:
         events: dict[str, tuple[float, float]],
         options: DoubleSupportOptions,
         torque_bounds: np.ndarray | None = None,
+        torque_scale: float = 1.0,
     ):
         """``torque_bounds``: |u_i| bounds (4,) [N·m] (:meth:`GaitOptions.joint_torque_bounds`
-        of the child; default the gait options' ``torque_limit`` alone)."""
+        of the child; default the gait options' ``torque_limit`` alone); ``torque_scale``: the
+        torque term's factor (:meth:`GaitOptions.torque_scale` of the child)."""
         o = options.gait
         if torque_bounds is None:
             torque_bounds = o.joint_torque_bounds(None)
@@ -247,7 +249,7 @@ class MultiDomainTranscription:
         self.reference_ds, self.reference_ss = np.asarray(ref_d), np.asarray(ref_s)
         self.f = f
         sqrt_w = ca.DM(np.sqrt(np.asarray(o.weights, float)))
-        rho = o.torque_regularization
+        rho = o.torque_regularization * torque_scale
         torque_w = ca.DM(np.asarray(o.torque_weights, float))
 
         def integrand(qa, ref, U, scale=1.0):

@@ -104,9 +104,11 @@ class Transcription:
         bounds: dict[str, tuple[float, float]],
         options: GaitOptions,
         torque_bounds: np.ndarray | None = None,
+        torque_scale: float = 1.0,
     ):
         """``torque_bounds``: |u_i| bounds (4,) [N·m] (:meth:`GaitOptions.joint_torque_bounds`
-        of the child; default ``options.torque_limit`` alone)."""
+        of the child; default ``options.torque_limit`` alone); ``torque_scale``: the torque
+        term's factor (:meth:`GaitOptions.torque_scale` of the child)."""
         if torque_bounds is None:
             torque_bounds = options.joint_torque_bounds(None)
         self.options = options
@@ -210,7 +212,7 @@ class Transcription:
         tracking = ca.sum1(ca.sum2(ca.mtimes(ca.DM(sqrt_w), weights) * err**2))
         torque_w = ca.DM(np.asarray(options.torque_weights, dtype=float))
         effort = ca.sum1(ca.sum2(ca.mtimes(torque_w, weights) * u**2))
-        self.objective = T * (tracking + options.torque_regularization * effort)
+        self.objective = T * (tracking + options.torque_regularization * torque_scale * effort)
 
         # Variable bounds.
         lo = np.full((19, P), -np.inf)
@@ -309,7 +311,8 @@ def direct_solution(
     reference = reference_gait(speed)
     bounds = spatiotemporal(child.leg_length, speed).bounds(opts.n_sd)
     torque_bounds = opts.joint_torque_bounds(child.mass, speed)
-    tr = Transcription(model, BipedCasadi(model), reference, bounds, opts, torque_bounds)
+    scale = opts.torque_scale(child.mass)
+    tr = Transcription(model, BipedCasadi(model), reference, bounds, opts, torque_bounds, scale)
     progress = Progress(tr.x.numel(), tr.g.numel())
     progress.reset(report, tr.lbg, tr.ubg)
     nlp = {"x": tr.x, "f": tr.objective, "g": tr.g}

@@ -13,10 +13,14 @@ from ..conventions import ACTUATED, DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError
 from .budget import normative_moments, normative_torque_weights
 
-__all__ = ["METHODS", "GaitOptions"]
+__all__ = ["DEVICE_REFERENCE_MASS", "METHODS", "GaitOptions"]
 
 METHODS = ("hermite-simpson", "trapezoidal", "radau")
 """The collocation schemes of :mod:`pedexo.gait.collocation`."""
+
+DEVICE_REFERENCE_MASS = 31.6
+"""[kg] The 8-year-old of Table 1 (the paper's census means), on whom ρ and the device mode's
+torque weights were set: :meth:`GaitOptions.device`'s ``torque_reference_mass``."""
 
 
 @dataclass(frozen=True)
@@ -84,6 +88,10 @@ class GaitOptions:
             hip and swing knee (stance the first half of the leg's cycle) at the reference's
             speed group, times the child's mass (:meth:`joint_torque_bounds`; the lower of it
             and ``torque_limit`` applies). ``None``: off.
+        torque_reference_mass: m_ref [kg]: the torque term is scaled by (m_ref / m)², m the
+            child's mass (:meth:`torque_scale`), so that it counts torques relative to the
+            child's size (torques scale with the mass) and a heavier child trades tracking
+            for torque as a child of m_ref does. ``None``: unscaled (the paper's).
         min_normal_force: lower bound of the stance-foot normal force [N].
         min_phase_rate: lower bound of dθ/dt [m/s] (θ strictly increasing).
         min_liftoff_velocity: trailing-foot vertical velocity after impact ≥ this [m/s].
@@ -113,6 +121,7 @@ class GaitOptions:
     bound_step_period: bool = True
     torque_limit: float | None = None
     max_moment_ratio: float | None = None
+    torque_reference_mass: float | None = None
     min_normal_force: float = 0.0
     min_phase_rate: float = 0.05
     min_liftoff_velocity: float = 0.0
@@ -154,6 +163,10 @@ class GaitOptions:
             OutOfRangeError.check(
                 "max_moment_ratio", self.max_moment_ratio, 0.0, 100.0, "", low_open=True
             )
+        if self.torque_reference_mass is not None:
+            OutOfRangeError.check(
+                "torque_reference_mass", self.torque_reference_mass, 1.0, 300.0, "kg"
+            )
         OutOfRangeError.check("torque_regularization", self.torque_regularization, 0.0, 1.0, "")
         OutOfRangeError.check("min_normal_force", self.min_normal_force, 0.0, 1e4, "N")
         OutOfRangeError.check(
@@ -191,6 +204,15 @@ class GaitOptions:
         peaks = normative_moments(speed)
         normative = np.array([peaks[joint]["peak"] for joint in ACTUATED]) * mass
         return np.minimum(bound, self.max_moment_ratio * normative)
+
+    def torque_scale(self, mass: float | None) -> float:
+        """The torque term's factor (m_ref / m)² for a child of ``mass`` [kg]
+        (``torque_reference_mass`` m_ref; 1 when it is ``None``)."""
+        if self.torque_reference_mass is None:
+            return 1.0
+        if mass is None:
+            raise InvalidInputError("mass", mass, "the child's mass for torque_reference_mass")
+        return float((self.torque_reference_mass / mass) ** 2)
 
     def _check_friction(self) -> None:
         """The ground's μ, and the NLP's μ_d at most μ (the one changed from its default is
@@ -271,17 +293,19 @@ class GaitOptions:
         normative peak moments (:func:`~pedexo.gait.budget.normative_torque_weights`), the
         stance normal force at most 1.2 m g (m the model's mass, child and exoskeleton), and a
         no-lift-off margin of 2 m/s² (at 1 m/s² the stance rocker of a 6-year-old lifts off
-        in MuJoCo just before the touchdown; a larger margin costs stance-hip torque), and
-        each joint's torque at most 1.45 times the child's normative peak moment
+        in MuJoCo just before the touchdown; a larger margin costs stance-hip torque), each
+        joint's torque at most 1.45 times the child's normative peak moment
         (``max_moment_ratio``; the feet issue's target is 1.5, and the closed loop's feedback
-        adds a little). Without that bound the 10- and 11-year-olds' optima load the stance
-        hip to about 1.85 times its normative peak; with it they reach a lower objective
-        (``scripts/rocker_feet.py configs=device``)."""
+        adds a little), and the torque term scaled to the child's mass
+        (``torque_reference_mass`` = :data:`DEVICE_REFERENCE_MASS`, so that a heavier child
+        tracks the reference as closely as the 8-year-old). Ages 6 to 11 on the default rocker
+        feet: ``docs/device_mode_results.txt`` (``scripts/rocker_feet.py configs=device``)."""
         device = {
             "torque_weights": normative_torque_weights(),
             "max_normal_force_fraction": 1.2,
             "min_liftoff_margin": 2.0,
             "max_moment_ratio": 1.45,
+            "torque_reference_mass": DEVICE_REFERENCE_MASS,
         }
         return cls.from_overrides({**device, **overrides})
 

@@ -108,7 +108,7 @@ class ParametricTranscription:
         nz: variables per point (19 or 26); nx, ng: numbers of variables and constraints.
         names: one name per constraint row (as :class:`~pedexo.gait.optimization.Transcription`).
         parameter_count: length of the NLP's parameter vector (physics, 4 P reference angles,
-            2 speed bounds).
+            2 speed bounds, the torque term's scale).
         solver, progress: the ``nlpsol`` Function (cold starts) and its iteration callback.
         pieces: the SX functions the NLP is assembled from (per point: ``path``,
             ``path_jac``, ``path_hess``; the whole vector: ``lin*``; the impact: ``bnd*``).
@@ -127,7 +127,7 @@ class ParametricTranscription:
         mu = options.friction if options.design_friction is None else options.design_friction
         self.mu = float(mu)
         n_phys = int(sym.parameters.numel())
-        self.parameter_count = n_phys + 4 * P + 2
+        self.parameter_count = n_phys + 4 * P + 3
 
         # Path rows at every point: exact per-point Jacobian and Hessian, mapped.
         path = _path_function(sym, self.mu, liftoff)
@@ -143,6 +143,7 @@ class ParametricTranscription:
         # Defects and objective: one SX function of the whole vector.
         xs = ca.SX.sym("x", nx)
         ref = ca.SX.sym("ref", 4, P)
+        scale = ca.SX.sym("torque_scale")  # GaitOptions.torque_scale of the child
         T = xs[0]
         Zs = ca.reshape(xs[1:], nz, P)
         q, dq, ddq, u = Zs[0:5, :], Zs[5:10, :], Zs[10:15, :], Zs[15:19, :]
@@ -162,15 +163,21 @@ class ParametricTranscription:
         tracking = ca.sum1(ca.sum2(ca.mtimes(ca.DM(sqrt_w), weights) * err**2))
         torque_w = ca.DM(np.asarray(options.torque_weights, dtype=float))
         effort = ca.sum1(ca.sum2(ca.mtimes(torque_w, weights) * u**2))
+        if options.torque_reference_mass is not None:
+            effort = scale * effort
+        # (without a reference mass the scale is unused: the expression, and its rounding, stay
+        # the unscaled NLP's)
         f_sym = T * (tracking + options.torque_regularization * effort)
         lam_f, lam_def = ca.SX.sym("lam_f"), ca.SX.sym("lam_def", ndef)
-        lin = ca.Function("defects_objective", [xs, ref], [g_def, f_sym])
+        lin = ca.Function("defects_objective", [xs, ref, scale], [g_def, f_sym])
         lin_jac = ca.Function(
-            "defects_objective_jac", [xs, ref], [ca.jacobian(g_def, xs), ca.gradient(f_sym, xs)]
+            "defects_objective_jac",
+            [xs, ref, scale],
+            [ca.jacobian(g_def, xs), ca.gradient(f_sym, xs)],
         )
         lin_hess = ca.Function(
             "defects_objective_hess",
-            [xs, ref, lam_f, lam_def],
+            [xs, ref, scale, lam_f, lam_def],
             [ca.triu(ca.hessian(lam_f * f_sym + ca.dot(lam_def, g_def), xs)[0])],
         )
 
@@ -250,7 +257,8 @@ class ParametricTranscription:
         n_phys = self._n_phys
         p_phys = p[:n_phys]
         ref_mx = ca.reshape(p[n_phys : n_phys + 4 * P], 4, P)
-        speed_mx = p[n_phys + 4 * P :]
+        speed_mx = p[n_phys + 4 * P : n_phys + 4 * P + 2]
+        scale_mx = p[-1]
         Z = ca.reshape(x[1:], nz, P)
         W = x[self._w_index]
         shared = [1]  # the physical parameters are the same at every point
@@ -258,7 +266,7 @@ class ParametricTranscription:
         def mapped(name: str, function: ca.Function | None = None):
             return (function or f_[name]).map(f"{name}_map", "serial", P, shared, [])
 
-        g_lin, f = f_["lin"](x, ref_mx)
+        g_lin, f = f_["lin"](x, ref_mx, scale_mx)
         g_bnd = f_["bnd"](W, p_phys, speed_mx)
         # the NLP's graph: SX pieces (CasADi differentiates it for its own multipliers)
         g = ca.vertcat(ca.vec(mapped("path", self._path_sx)(Z, p_phys)), g_lin, g_bnd)
@@ -268,7 +276,7 @@ class ParametricTranscription:
         blocks_J = ca.diagcat(*([f_["path_jac"].sparsity_out(0)] * P))
         sp_path_J = ca.horzcat(ca.Sparsity(npath * P, 1), blocks_J)
         J_path = ca.sparsity_cast(mapped("path_jac")(Z, p_phys), sp_path_J)
-        J_lin, grad_f = f_["lin_jac"](x, ref_mx)
+        J_lin, grad_f = f_["lin_jac"](x, ref_mx, scale_mx)
         sp_bnd_J = _placed(f_["bnd_jac"].sparsity_out(0), None, self._w_index, (nb, nx))
         J_bnd = ca.sparsity_cast(f_["bnd_jac"](W, p_phys, speed_mx), sp_bnd_J)
         J = ca.vertcat(J_path, J_lin, J_bnd)
@@ -277,7 +285,7 @@ class ParametricTranscription:
         sp_path_H = ca.diagcat(ca.Sparsity(1, 1), blocks_H)
         lam_path = ca.reshape(lg[: npath * P], npath, P)
         H_path = ca.sparsity_cast(mapped("path_hess")(Z, p_phys, lam_path), sp_path_H)
-        H_lin = f_["lin_hess"](x, ref_mx, lf, lg[npath * P : npath * P + ndef])
+        H_lin = f_["lin_hess"](x, ref_mx, scale_mx, lf, lg[npath * P : npath * P + ndef])
         w_index = self._w_index
         sp_bnd_H = _placed(f_["bnd_hess"].sparsity_out(0), w_index, w_index, (nx, nx))
         lam_b = lg[npath * P + ndef :]
@@ -339,13 +347,14 @@ class ParametricTranscription:
         model: BipedModel,
         reference: ReferenceGait,
         table5: dict[str, tuple[float, float]],
+        torque_scale: float = 1.0,
     ) -> np.ndarray:
         """The NLP's parameter vector for ``model`` (its physics through ``sym``), the reference
-        angles of ``reference`` at the points [rad] and the speed bounds [m/s]."""
+        angles of ``reference`` at the points [rad], the speed bounds [m/s] and the torque
+        term's scale (:meth:`GaitOptions.torque_scale` of the child)."""
         angles = np.asarray(reference.evaluate(self.tau), dtype=float)  # (P, 4)
-        return np.concatenate(
-            [sym.parameter_values(model), angles.ravel(), np.asarray(table5["speed"], float)]
-        )
+        speeds = np.asarray(table5["speed"], float)
+        return np.concatenate([sym.parameter_values(model), angles.ravel(), speeds, [torque_scale]])
 
     def bounds(
         self,

@@ -113,6 +113,8 @@ def structural_options(options: GaitOptions) -> GaitOptions:
     mu = options.friction if options.design_friction is None else options.design_friction
     touchdown = None if options.max_touchdown_velocity is None else (1.0, 1.0)
     liftoff = None if options.min_liftoff_margin is None else 1.0
+    # the torque term's scale is a parameter of the NLP; only whether it is on shapes it
+    mass = None if options.torque_reference_mass is None else 1.0
     return dataclasses.replace(
         options,
         **_BOUND_ONLY,
@@ -120,6 +122,7 @@ def structural_options(options: GaitOptions) -> GaitOptions:
         design_friction=None,
         max_touchdown_velocity=touchdown,
         min_liftoff_margin=liftoff,
+        torque_reference_mass=mass,
     )
 
 
@@ -344,7 +347,7 @@ class GaitProblem:
         tr = built.transcription
         torque_bounds = opts.joint_torque_bounds(child.mass, speed)
         bounds = tr.bounds(model, table5, opts, torque_bounds)
-        p = tr.parameters(built.sym, model, reference, table5)
+        p = tr.parameters(built.sym, model, reference, table5, opts.torque_scale(child.mass))
         solve_started = time.perf_counter()
         warm = initial is not None
         if initial is not None:

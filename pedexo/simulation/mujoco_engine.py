@@ -292,6 +292,14 @@ class MujocoWalker:
         """(x, z) of the foot frame [m]."""
         return self.d.xpos[self.foot_body[leg]][[0, 2]]
 
+    def hip_height(self, stance: str) -> float:
+        """Height [m] of the hip joint centre above the ``stance`` foot's ground contact, as
+        the rigid model's (:attr:`pedexo.dynamics.PinnedDynamics.hip_height`): above the
+        point foot, or above the lowest point of the rocker's arc (its centre less R)."""
+        qi = self.order[stance][0]
+        foot_z = float(self.d.xpos[self.foot_body[stance], 2]) - self.rocker_radius
+        return float(self.d.qpos[qi[1]]) - foot_z
+
     def foot_pitch(self, leg: str) -> float:
         """Absolute pitch φ of the foot (its shank) about +y [rad]."""
         R = self.d.xmat[self.foot_body[leg]]
@@ -430,7 +438,7 @@ def _walk(
     dof = {leg: w.order[leg][1][3:5] for leg in LEGS}  # (hip, knee) dof of each leg
     n_ticks = math.floor(o.duration / period + 1e-9)
     h_min = o.fall_height * leg_length
-    root_z, root_pitch = int(w.order[stance][0][1]), int(w.order[stance][0][2])
+    root_pitch = int(w.order[stance][0][2])
     slip_since = flight_since = None
     touching_prev = {stance: True, swing: True}
     landing: dict[str, Any] | None = None
@@ -462,7 +470,6 @@ def _walk(
     # qfrc_applied stays zero
     applied = {leg: np.concatenate([dof[leg], dof[other_leg(leg)]]) for leg in LEGS}
     d.qfrc_applied[:] = 0.0
-    foot_body = w.foot_body
     for _ in range(n_ticks):
         q, dq = w.pinned_state(stance)
         u = np.asarray(controller(q, dq), dtype=float)
@@ -513,7 +520,7 @@ def _walk(
                     slip_since = None
             touching_prev = touching
             pitch = float(d.qpos[root_pitch])
-            hip = float(d.qpos[root_z] - d.xpos[foot_body[stance], 2])
+            hip = w.hip_height(stance)
             if abs(pitch) > o.fall_pitch or hip < h_min:
                 fail(t, "fall", f"torso pitch {pitch:.3f} rad, hip height {hip:.3f} m")
                 break

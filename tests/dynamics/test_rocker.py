@@ -29,16 +29,25 @@ def states(n: int = 6, seed: int = 3):
         yield q, 2.0 * rng.standard_normal(5), 15.0 * rng.standard_normal(4)
 
 
-def test_radius_from_the_urdf():
+def test_radius_and_offset_from_the_urdf():
+    """The default arc: radius 0.20 H (roll-over shapes: children's 22 %, adults' 20 % of the
+    height), its centre 0.1 foot lengths (Winter: 0.152 H) in front of the shank axis."""
     child = pedexo.Child.from_age(8)
     biped, _, _ = rocker(8)
-    leg = 0.530 * child.height  # Winter: thigh 0.245 H + shank 0.285 H
-    assert biped.foot_radius == pytest.approx(0.3 * leg, rel=1e-9)
+    assert biped.foot_radius == pytest.approx(0.20 * child.height, rel=1e-9)
+    foot = biped.model.frames[biped.model.getFrameId("left_foot")].placement.translation
+    assert foot[0] == pytest.approx(0.1 * 0.152 * child.height, rel=1e-9)
     assert foot_radius(pedexo.build_urdf(child)) == 0.0
-    custom = pedexo.build_urdf(child, foot="rocker", rocker_radius=0.15)
+    custom = pedexo.build_urdf(child, foot="rocker", rocker_radius=0.15, rocker_offset=0.0)
     assert foot_radius(custom) == pytest.approx(0.15)
+    model = pedexo.BipedModel.from_urdf(custom)
+    assert model.model.frames[model.model.getFrameId("right_foot")].placement.translation[0] == 0
     with pytest.raises(pedexo.PedexoError):
         pedexo.build_urdf(child, foot="flat")
+    with pytest.raises(pedexo.PedexoError, match="rocker offset"):
+        pedexo.build_urdf(child, rocker_offset=0.02)  # point feet have no arc
+    with pytest.raises(pedexo.OutOfRangeError, match="rocker offset"):
+        pedexo.build_urdf(child, foot="rocker", rocker_offset=0.5)
 
 
 def test_point_urdf_unchanged_by_the_new_arguments():

@@ -41,36 +41,61 @@ def test_joint_torque_bounds_are_the_normative_peaks_times_the_ratio():
         GaitOptions(max_moment_ratio=1.5).joint_torque_bounds(None)
 
 
-def test_the_moment_bound_keeps_the_11_year_old_within_the_target():
-    """Without ``max_moment_ratio`` the 11-year-old's device optimum loads the stance hip to
-    about 1.85× its normative peak; with the device's 1.45 every joint is within the 1.5×
-    target (Schwartz's moments scaled to the child's mass, computed from the gait), at a lower
-    objective: the bound leads IPOPT to a better local optimum, it does not cost tracking."""
-    bounded = device_gait(11)
+def test_the_moment_bound_moves_the_optimum_within_the_target():
+    """On the earlier rocker (0.3 leg lengths, the arc under the shank axis, no mass scaling)
+    the 11-year-old's optimum loads the stance hip to about 1.85× its normative peak; with
+    ``max_moment_ratio`` 1.45 every joint is within the 1.5× target (Schwartz's moments scaled
+    to the child's mass, computed from the gait), at a lower objective: the bound leads IPOPT
+    to a better local optimum, it does not cost tracking."""
     child = pedexo.Child.from_age(11)
-    free = pedexo.optimize_gait(
-        bounded.model, child, options=GaitOptions.device(max_moment_ratio=None)
+    fit = pedexo.fit_exoskeleton(child)
+    model = pedexo.BipedModel.from_child(
+        child, fit, foot="rocker", rocker_radius=0.3 * child.leg_length, rocker_offset=0.0
     )
-    for gait, within in ((bounded, True), (free, False)):
+    gaits = {
+        ratio: pedexo.optimize_gait(
+            model,
+            child,
+            fit=fit,
+            options=GaitOptions.device(max_moment_ratio=ratio, torque_reference_mass=None),
+        )
+        for ratio in (1.45, None)
+    }
+    for ratio, gait in gaits.items():
         comparison = pedexo.compare_to_normative(gait)
         ratios = [comparison.row("moment", joint).peak_ratio for joint in JOINTS]
-        assert (max(ratios) <= 1.5) == within, ratios
+        assert (max(ratios) <= 1.5) == (ratio is not None), ratios
+    bounded = gaits[1.45]
     bound = GaitOptions.device().joint_torque_bounds(child.mass)
     assert np.all(np.max(np.abs(bounded.u), axis=0) <= bound * (1 + 1e-6))
-    assert bounded.stats["objective"] < free.stats["objective"]
+    assert bounded.stats["objective"] < gaits[None].stats["objective"]
     assert bounded.contact_valid()
 
 
-def test_device_gait_meets_the_moment_and_force_targets_at_age_8():
-    """Peak hip and knee moments ≤ 1.5× the normative peaks per joint, peak vertical ground
-    force ≤ 1.4 child body weights, every contact criterion (the issue's targets)."""
-    gait = device_gait(8)
+@pytest.mark.parametrize("age", [6, 8, 11])
+def test_device_gait_meets_the_angle_moment_and_force_targets(age):
+    """The feet issue's targets at ages 6, 8 and 11 on the default rocker (the children's
+    roll-over shape, ``urdf/config/child.yaml``): joint angles within 5° RMS of Schwartz per
+    joint, peak hip and knee moments ≤ 1.5× the normative peaks, peak vertical ground force
+    ≤ 1.4 child body weights, every contact criterion."""
+    gait = device_gait(age)
+    assert np.all(gait.rms_to_reference() <= 5.0), gait.rms_to_reference()
     comparison = pedexo.compare_to_normative(gait)
     ratios = [comparison.row("moment", joint).peak_ratio for joint in JOINTS]
     assert max(ratios) <= 1.5, ratios
-    vertical = comparison.row("grf", "vertical")
-    assert vertical.gait_peak / comparison.weight <= 1.4
+    assert comparison.row("grf", "vertical").gait_peak / comparison.weight <= 1.4
     assert gait.contact_valid()
+
+
+def test_torque_scale_follows_the_childs_mass():
+    """(m_ref / m)²: the 8-year-old of Table 1 unscaled in device mode, a child twice as heavy
+    at a quarter; without a reference mass, 1."""
+    device = GaitOptions.device()
+    assert device.torque_scale(pedexo.Child.from_age(8).mass) == pytest.approx(1.0, abs=1e-3)
+    assert device.torque_scale(2 * device.torque_reference_mass) == pytest.approx(0.25)
+    assert GaitOptions().torque_scale(None) == 1.0
+    with pytest.raises(pedexo.InvalidInputError, match="mass"):
+        device.torque_scale(None)
 
 
 def test_device_gait_walks_20_steps_in_mujoco():

@@ -72,17 +72,31 @@ foot:
   mass: 1.0e-4           # [kg] 3e-6 of the body mass
   contact_radius: 0.001  # [m]
 
-# The rocker foot (xacro foot:=rocker): the sole as a circular arc that rolls on the ground.
-# Radius 0.3 x leg length: the effective rocker ("roll-over shape") of the human ankle-foot
-# system in walking has a radius of about 0.3 leg lengths (Hansen, Childress & Knox, "Roll-over
-# shapes of human locomotor systems: effects of walking speed", Clin. Biomech. 19:407-414, 2004;
-# Hansen, Childress & Knox, J. Rehabil. Res. Dev. 41(4), 2004), and 0.3 L is also the radius
-# that minimizes the step-to-step transition work of a rolling-foot walker (Adamczyk, Collins &
-# Kuo, J. Exp. Biol. 209:3953-3963, 2006). Leg length = thigh + shank fractions (0.530 H).
-# Foot length 0.152 H and breadth 0.055 H: Winter (2009), Fig. 4.1 (the arc's heel-to-toe extent
-# for the visual and the contact range check).
+# The rocker foot (xacro foot:=rocker): the sole as a circular arc fixed to the shank that rolls
+# on the ground, the model's stand-in for the child's ankle and foot: their "roll-over shape", the
+# effective rocker the ankle-foot system conforms to from heel contact to opposite heel contact
+# (the centre of pressure in shank coordinates; Hansen, Childress & Knox, Clin. Biomech.
+# 19:407-414, 2004).
+# Radius 0.20 H. Children's ankle-foot roll-over shapes have a radius of about 22 % of stature
+# (Hansen & Meier, "Roll-over shapes of the ankle-foot and knee-ankle-foot systems of able-bodied
+# children", Clin. Biomech. 25(3):248-255, 2010: weighted mean of the medians of 153 children
+# aged 3-17, with no change between age groups); unimpaired adults' 20.0 % (SD 7 %) of body
+# height ("A study of the rollover shape in unimpaired persons", J. Prosthet. Orthot., July 2013).
+# pedexo takes 0.20 H, within both, where its sweep (docs/rocker_geometry.txt) brings the device
+# mode's joint angles closest to Schwartz's (0.22 H: the 8-year-old's stance knee 5.1 deg RMS
+# instead of 4.5). (Earlier pedexo used 0.3 leg lengths = 0.159 H, the radius that minimizes a
+# rolling-foot walker's step-to-step transition work: Adamczyk, Collins & Kuo, J. Exp. Biol.
+# 209:3953-3963, 2006; its stance knee stays 9 deg RMS straighter than Schwartz's.)
+# Offset: the arc's centre lies 0.1 foot lengths in front of the shank axis. The centre of
+# pressure runs from the heel, behind the ankle, to the forefoot, well in front of it, so a
+# roll-over shape lies mostly in front of the ankle; the fraction is pedexo's, from the same sweep
+# (0.10-0.15 foot lengths are alike; 0, the arc under the shank axis, keeps the stance knee near
+# straight, and the knee moment then limits the tracking).
+# Foot length 0.152 H and breadth 0.055 H: Winter (2009), Fig. 4.1 (the offset's unit, the arc's
+# heel-to-toe extent for the visual and the contact range check).
 rocker:
-  radius_fraction: 0.3        # of the leg length (hip to floor, 0.530 H)
+  radius_fraction: 0.20       # of the height
+  offset_fraction: 0.10       # of the foot length, forward (+x of the shank)
   foot_length_fraction: 0.152 # of the height
   width_fraction: 0.055       # of the height
 
