@@ -72,8 +72,9 @@ DEVICE_MUJOCO_DURATION = 12.0
 than the rigid ones (the contact's compliance under a rolling foot), 20 of them need 12 s."""
 STABILITY: dict[str, Any] = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
 """Tolerances of the Poincaré maps (Newton's tolerance 1e-5; ``delta`` is the step of
-``method="fd"``): with the exact sensitivities the eigenvalues are within 1e-8 of tighter
-runs (within 5e-4 with finite differences; see :func:`pedexo.poincare_analysis`)."""
+``method="fd"``): with the exact sensitivities on the compiled loop the spectral radius is
+within 3e-6 of tighter runs (within 5e-4 with finite differences; see
+:func:`pedexo.poincare_analysis`)."""
 
 Said = list[str]
 
