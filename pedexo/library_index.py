@@ -67,8 +67,8 @@ CENSUS_AGES = (6.0, 7.0, 8.0, 9.0, 10.0, 11.0)
 """The ages of a library given neither ages nor children [yr]."""
 
 STABILITY = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
-"""Tolerances of the Poincaré analysis, as :mod:`pedexo.reproduce`'s (exact sensitivities:
-eigenvalues within 1e-8 of tighter runs)."""
+"""Tolerances of the Poincaré analysis, as :mod:`pedexo.reproduce`'s (exact sensitivities on
+the compiled loop: spectral radius within 3e-6 of tighter runs)."""
 
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*\Z")
 """A child id or option-set name: it becomes part of file names."""
