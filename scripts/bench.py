@@ -159,6 +159,7 @@ def dynamics_cases() -> list[Case]:
         ("dynamics: PinnedDynamics set_state + acceleration", pinned_step, "<= 2x peer"),
         ("  peer: pin.aba (extended, no contact)", lambda: pin.aba(m, d, qp, vp, tau), ""),
         ("dynamics: impact", lambda: model.impact(q, dq), "<= 2x peer"),
+        ("dynamics: reset_map (x+ only)", lambda: model.reset_map(q, dq), "<= 2x peer"),
         (
             "  peer: pin.impulseDynamics (extended model, landing foot)",
             lambda: pin.impulseDynamics(m, d, qp, vp, landing, landing_datas, 0.0, prox),

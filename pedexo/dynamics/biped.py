@@ -560,6 +560,25 @@ class BipedModel:
         J_trailing = self.contact_point_jacobian(self._stance_foot, self.stance_pitch_gradient)
         return self._impact_result(q, dqe_plus, impulse, J_trailing @ dqe_plus, friction)
 
+    def reset_map(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The hybrid model's reset map Δ: the post-impact state (q⁺, q̇⁺) (5,) each,
+        relabelled, of the pre-impact state (q, q̇): what :meth:`impact` gives as ``q`` and
+        ``dq``, without the impulse, the trailing foot and the checks (for a user's own
+        hybrid simulator; the checks are then the user's)."""
+        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+        if self.rooted is None:
+            result = self.impact(q, dq)
+            return result.q, result.dq
+        return q[self._relabel_index], self._reset_rates.dot(self.rooted.post_impact_rates(q, dq))
+
+    @functools.cached_property
+    def _reset_rates(self) -> np.ndarray:
+        """Δ_q T⁻¹ on the free chain's rates (5 × 7): the relabelled pinned rates."""
+        assert self.rooted is not None
+        out = np.zeros((5, 7))
+        out[:, 2:] = self.relabel_matrix @ self.rooted.T_inv
+        return out
+
     def _impact_result(
         self,
         q: np.ndarray,

@@ -237,18 +237,12 @@ class StanceRootedModel:
         a = self.data.acom[0] - self._gravity
         return self.total_mass * np.array([a[0], a[2]])
 
-    def impact(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The perfectly inelastic landing of the swing foot (12), before relabelling: one
-        impulse-dynamics call on the free chain.
-
-        Returns:
-            (q̇_e⁺ (7,): the post-impact extended velocities in the pre-impact labels (hip x,
-            z [m/s], then q̇ [rad/s]); the landing foot's impulse (F^T, F^N) [N·s]; the
-            trailing (former stance) foot's velocity (2,) [m/s]), in world x and z.
-        """
+    def post_impact_rates(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The post-impact rates (7,) of the free chain (stance foot x, z [m/s], then θ̇
+        [rad/s]) of the landing (12): the impulse-dynamics call alone (a view of the data)."""
         np.dot(_T, q, out=self._qf_theta)
         np.dot(_T, dq, out=self._vf_theta)
-        v = pin.impulseDynamics(
+        return pin.impulseDynamics(
             self.free_model,
             self.free_data,
             self._qf,
@@ -258,6 +252,17 @@ class StanceRootedModel:
             0.0,
             self._prox,
         )
+
+    def impact(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The perfectly inelastic landing of the swing foot (12), before relabelling: one
+        impulse-dynamics call on the free chain.
+
+        Returns:
+            (q̇_e⁺ (7,): the post-impact extended velocities in the pre-impact labels (hip x,
+            z [m/s], then q̇ [rad/s]); the landing foot's impulse (F^T, F^N) [N·s]; the
+            trailing (former stance) foot's velocity (2,) [m/s]), in world x and z.
+        """
+        v = self.post_impact_rates(q, dq)
         # impulseDynamics leaves the joint Jacobians of the configuration in the data
         J = pin.getFrameJacobian(self.free_model, self.free_data, self._root_frame, _LWA)
         post = self._post_impact

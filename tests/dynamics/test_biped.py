@@ -489,6 +489,24 @@ def test_a_typical_heel_strike_is_a_valid_impact():
     assert result.impulse[1] > 0
 
 
+@pytest.mark.parametrize("foot", ["point", "rocker"])
+def test_the_reset_map_is_the_impacts_state(foot):
+    """Δ(x⁻) of :meth:`reset_map` (point feet: the impulse dynamics and one product) is the
+    relabelled post-impact state of :meth:`impact` (the impulse, the hip's and the trailing
+    foot's velocities assembled too); the landing foot is at rest after it."""
+    child = pedexo.Child.from_age(8)
+    model = BipedModel.from_child(child, foot=foot)
+    q = np.array([0.05, 0.2, 0.05, -0.3, 0.05])
+    for dq in (np.array([0.0, 0.8, 0.0, -0.4, 0.3]), np.array([0.3, 1.2, -0.5, -1.0, 0.9])):
+        q_plus, dq_plus = model.reset_map(q, dq)
+        full = model.impact(q, dq)
+        np.testing.assert_allclose(q_plus, full.q, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(dq_plus, full.dq, rtol=0, atol=1e-12 * np.abs(full.dq).max())
+        if foot == "point":  # the new stance foot (pinned after relabelling) does not move
+            pinned_foot = model.hip(q_plus, dq_plus)[1]  # the hip's velocity over it
+            np.testing.assert_allclose(pinned_foot, full.dq_extended[:2], atol=1e-9)
+
+
 @SETTINGS
 @given(x=st.lists(st.floats(-10, 10), min_size=5, max_size=5).map(np.array))
 def test_relabelling_is_an_involution(x):
