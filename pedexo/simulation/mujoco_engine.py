@@ -271,7 +271,6 @@ class MujocoWalker:
             else 0.0
         )
         self._geom_leg = {g: leg for leg, g in self.foot_geom.items()}
-        self._f6 = np.zeros(6)
         self._jac = np.zeros((3, m.nv))
 
     def set_pinned_state(self, q: np.ndarray, dq: np.ndarray, stance: str) -> None:
@@ -317,30 +316,25 @@ class MujocoWalker:
         return gap + self.rocker_radius * (self.foot_pitch(stance) - self.foot_pitch(swing))
 
     def contacts(self) -> tuple[dict[str, np.ndarray], dict[str, bool]]:
-        """(ground force on each foot in world axes (x, z) [N], which feet touch the ground),
-        from one pass over the active contacts."""
-        d, f6 = self.d, self._f6
-        n = d.ncon
-        if n == 0:
+        """(ground force on each foot in world axes (x, z) [N], which feet touch the ground):
+        the feet bodies' external forces of ``mj_rnePostConstraint`` (``cfrc_ext``: only the
+        foot's contact geom sits on a foot body), and a pass over the active contacts for
+        their penetration."""
+        d = self.d
+        if d.ncon == 0:
             return {leg: np.zeros(2) for leg in LEGS}, {leg: False for leg in LEGS}
-        sums = {leg: [0.0, 0.0] for leg in LEGS}
+        mujoco.mj_rnePostConstraint(self.m, d)
+        ext = d.cfrc_ext  # per body (torque, force), world axes: the force on the body
+        forces = {leg: ext[body, 3:6:2].copy() for leg, body in self.foot_body.items()}
         touching = {leg: False for leg in LEGS}
-        con = d.contact  # arrays over the contacts: no per-contact Python object
-        frames, dist = con.frame, con.dist
-        for i, (g1, g2) in enumerate(con.geom.tolist()):
-            # the contact frame's normal points from geom1 to geom2: the force is on geom2
-            for g, sign in ((g1, -1.0), (g2, 1.0)):
-                leg = self._geom_leg.get(g)
-                if leg is None:
-                    continue
-                mujoco.mj_contactForce(self.m, d, i, f6)
-                # world = Fᵀ f, F's rows the contact frame's axes (normal, tangents); x and z
-                F, (fn, ft1, ft2) = frames[i].tolist(), f6[:3].tolist()
-                total = sums[leg]
-                total[0] += sign * (F[0] * fn + F[3] * ft1 + F[6] * ft2)
-                total[1] += sign * (F[2] * fn + F[5] * ft1 + F[8] * ft2)
-                touching[leg] = touching[leg] or bool(dist[i] < 0)
-        return {leg: np.array(total) for leg, total in sums.items()}, touching
+        con = d.contact
+        for (g1, g2), dist in zip(con.geom.tolist(), con.dist.tolist()):
+            if dist < 0:
+                for g in (g1, g2):
+                    leg = self._geom_leg.get(g)
+                    if leg is not None:
+                        touching[leg] = True
+        return forces, touching
 
     def foot_forces(self) -> dict[str, np.ndarray]:
         """Ground force on each foot in world axes (x, z) [N]."""
