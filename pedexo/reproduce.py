@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ._files import StagedFolder, jsonable, write_text_atomic
+from ._lazy import viz
 from ._version import __version__
 from .comparison import ModeResult, comparison_table
 from .dynamics import BipedModel
@@ -41,7 +42,6 @@ from .reproduce_modes import (
     device_mode,
     mujoco_walk,
     paper_mode,
-    save_playback,
     save_plots,
 )
 from .simulation import PoincareResult, Simulation
@@ -215,14 +215,13 @@ def _modes(
     sim, gait = default.simulation, default.gait
     result.files["gait"] = gait.save(folder / f"gait{tag}.json")
     result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
-    there = " (in the second process)" if run.parallel else ""
-    plots_job = page_job = None
+    plots_job = None
     if plots:
-        progress("[4/6] plots" + there)
+        progress("[4/6] plots" + (" (in the second process)" if run.parallel else ""))
         plots_job = run.submit(save_plots, sim, gait, folder / "plots")
     if html:
-        progress("[5/6] playback page" + there)
-        page_job = run.submit(save_playback, sim, folder / f"playback{tag}.html")
+        progress("[5/6] playback page")
+        result.files["html"] = viz().export_html(sim, folder / f"playback{tag}.html", ghost=True)
     if mujoco:
         walk, lines = mujoco_walk(model, gait, default_law(gait))
         for line in lines:
@@ -238,8 +237,6 @@ def _modes(
     if plots_job is not None:
         for name, path in plots_job.collect(progress).items():
             result.files[f"plot:{name}"] = path
-    if page_job is not None:
-        result.files["html"] = page_job.collect(progress)
     _mode_files(result, folder, tag)
 
 

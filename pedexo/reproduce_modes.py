@@ -11,13 +11,12 @@ A mode is a gait, its walks, its Poincaré analysis and its MuJoCo walk
 
 The pieces that do not depend on each other go to a :class:`Runner`: :class:`InlineRunner`
 computes them at once in this process; :class:`WorkerRunner` hands them to one spawned worker
-process (a fresh interpreter that imports this module's pipeline, and matplotlib and meshcat
-for the figures and the page: no viewer), in the order given, while this process goes on.
-``reproduce`` gives it paper mode whole and, once the default's walk is known, its plots
-(:func:`save_plots`) and playback page (:func:`save_playback`), and meanwhile computes the
-default's gait, walk and Poincaré analysis and its MuJoCo walk (the two processes then take
-about as long). The results are the same either way (``tests/test_reproduce.py``: the
-worker's are this process's, bit for bit).
+process (a fresh interpreter that imports this module's pipeline, and matplotlib for the
+plots: no viewer), in the order given, while this process goes on. ``reproduce`` gives it paper
+mode whole and, once the default's walk is known, its plots (:func:`save_plots`), and meanwhile
+computes the default's gait, walk and Poincaré analysis, the playback page and the default's
+MuJoCo walk (the two processes then take about as long). The results are the same either way
+(``tests/test_reproduce.py``: the worker's are this process's, bit for bit).
 
 Every piece returns ``(value, lines)``: its progress lines travel with its value and are said
 when the value is collected (:meth:`Job.collect`).
@@ -59,7 +58,6 @@ __all__ = [
     "device_mode",
     "mujoco_walk",
     "paper_mode",
-    "save_playback",
     "save_plots",
 ]
 
@@ -221,12 +219,6 @@ def default_law(gait: Gait) -> FeedforwardPD:
 def save_plots(sim: Simulation, gait: Gait, folder: Path) -> tuple[dict[str, Path], Said]:
     """The default's figures (:func:`pedexo.viz.save_all_plots`) in ``folder``."""
     return viz().save_all_plots(sim, gait, folder), []
-
-
-def save_playback(sim: Simulation, path: Path) -> tuple[Path, Said]:
-    """The default walk's playback page (:func:`pedexo.viz.export_html`, with the gait's
-    ghost) at ``path``."""
-    return viz().export_html(sim, path, ghost=True), []
 
 
 def mujoco_walk(
