@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pedexo.native import compiler
-from pedexo.simulation import simulate
+from pedexo.simulation import compiled_loop, simulate
 from pedexo.simulation.closed_loop import ClosedLoop
 from pedexo.simulation.compiled_loop import compiled_loop_for
 from pedexo.simulation.compiled_model import CompiledModel
@@ -164,7 +164,8 @@ def test_graphs_match_pinocchio_and_the_controllers(gait):
 def test_the_c_build_equals_the_virtual_machine(gait, tmp_path, monkeypatch):
     """The C build runs the virtual machine's operations in the same order: same numbers."""
     monkeypatch.setenv("PEDEXO_CACHE", str(tmp_path))  # an empty cache: built here
-    o = SimOptions(duration=1.5, control_rate=1000, atol=2e-6).validated()  # a loop of its own
+    monkeypatch.setattr(compiled_loop, "_CACHE", {})  # and a loop of its own in this process
+    o = SimOptions(duration=1.5, control_rate=1000, atol=2e-6).validated()
     law = FeedforwardPD(gait)
     loop = ClosedLoop(gait.model, law, o)
     assert loop.compiled is not None and loop.compiled.backend == "casadi-vm"
