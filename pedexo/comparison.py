@@ -151,6 +151,16 @@ def _at_bounds(gait: Gait) -> str:
     return ", ".join(out)
 
 
+def _bounds_note(notes: Sequence[str], names: Sequence[str]) -> str:
+    """The modes' bound notes, each with the modes it is true of when they differ."""
+    distinct = sorted({n for n in notes if n})
+    if len(names) != len(notes) or len(set(notes)) < 2:
+        return "; ".join(distinct)
+    return "; ".join(
+        f"{text} ({', '.join(m for m, n in zip(names, notes) if n == text)})" for text in distinct
+    )
+
+
 def _diff(value: float | None, paper: float | None) -> str:
     if paper is None or value is None or not np.isfinite(value):
         return ""
@@ -177,7 +187,7 @@ def _section6_rows(
         values = [key(f) if callable(key) else f.get(key) for f in modes]
         return [label, paper_value if paper else None, *values, note]
 
-    bounds = "; ".join(sorted({f["at_bounds"] for f in modes if f["at_bounds"]}))
+    bounds = _bounds_note([f["at_bounds"] for f in modes], names)
     rows = [
         row("optimized step period (s)", "optimized_period", PAPER["optimized_period"]),
         row("optimized step length (m)", "optimized_length", None, bounds),

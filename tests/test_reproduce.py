@@ -151,3 +151,9 @@ def test_device_candidate_is_a_third_column(tmp_path):
     # the actuator note names the modes over the rating when the modes disagree
     knee = next(line for line in result.table.splitlines() if "peak torque, stance knee" in line)
     assert device.peak_torques()[1] <= 21.1 and knee.endswith("peak 21.1: paper mode, default")
+    # the bound note names the modes each part is true of: the device's step is inside the
+    # length band, paper mode's and the default's at its lower bound
+    steps = next(line for line in result.table.splitlines() if "optimized step length" in line)
+    assert device.bounds["step_length"][0] < device.step_length
+    assert "speed at its lower bound (device)" in steps
+    assert "step length at its lower bound, speed at its lower bound (paper mode, default)" in steps
