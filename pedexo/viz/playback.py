@@ -35,8 +35,10 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-with warnings.catch_warnings():  # meshcat 0.3.2 imports zmq.eventloop.ioloop (deprecated)
-    warnings.simplefilter("ignore", DeprecationWarning)
+from ._imports import without_unusable_trimesh
+
+with warnings.catch_warnings(), without_unusable_trimesh():
+    warnings.simplefilter("ignore", DeprecationWarning)  # meshcat 0.3.2 imports zmq.eventloop
     import meshcat.geometry as mg
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
