@@ -13,10 +13,12 @@ The pieces that do not depend on each other go to a :class:`Runner`: :class:`Inl
 computes them at once in this process; :class:`WorkerRunner` hands them to one spawned worker
 process (a fresh interpreter that imports this module's pipeline, and matplotlib for the
 plots: no viewer), in the order given, while this process goes on. ``reproduce`` gives it paper
-mode whole and, once the default's walk is known, its plots (:func:`save_plots`), and meanwhile
-computes the default's gait, walk and Poincaré analysis, the playback page and the default's
-MuJoCo walk (the two processes then take about as long). The results are the same either way
-(``tests/test_reproduce.py``: the worker's are this process's, bit for bit).
+mode whole and, once the default's gait is known, the default's MuJoCo walk
+(:func:`mujoco_walk`), and meanwhile computes the default's gait, walk and Poincaré analysis,
+the playback page and the plots (:func:`save_plots`). With the device-mode candidate the worker
+computes that mode after paper mode and the default's plots, and this process walks the
+default in MuJoCo instead. The two processes then take about as long. The results are the
+same either way (``tests/test_reproduce.py``: the worker's are this process's, bit for bit).
 
 Every piece returns ``(value, lines)``: its progress lines travel with its value and are said
 when the value is collected (:meth:`Job.collect`).
