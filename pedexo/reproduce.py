@@ -215,30 +215,28 @@ def _modes(
     sim, gait = default.simulation, default.gait
     result.files["gait"] = gait.save(folder / f"gait{tag}.json")
     result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
-    # the second process takes the default's MuJoCo walk after paper mode, unless it has
-    # device mode to compute too: this process then draws the plots (the two take about as
-    # long either way)
-    walk_elsewhere = mujoco and run.parallel and not modes["device"]
-    walk_job = run.submit(mujoco_walk, model, gait, default_law(gait)) if walk_elsewhere else None
+    # the second process takes the default's MuJoCo walk after paper mode, and this process
+    # draws the plots; with device mode to compute there too, it takes the plots instead and
+    # this process the walk (the two processes take about as long either way)
+    here = InlineRunner()
+    walk_elsewhere = run.parallel and not modes["device"]
+    walk_job = None
+    if mujoco and walk_elsewhere:
+        walk_job = run.submit(mujoco_walk, model, gait, default_law(gait))
     plots_job = None
-    if plots and not walk_elsewhere:
-        progress("[4/6] plots" + (" (in the second process)" if run.parallel else ""))
-        plots_job = run.submit(save_plots, sim, gait, folder / "plots")
-    if plots and walk_elsewhere:
-        progress("[4/6] plots")
-        _add_plots(result, save_plots(sim, gait, folder / "plots")[0])
+    if plots:
+        plotter = here if walk_elsewhere else run
+        progress("[4/6] plots" + (" (in the second process)" if plotter.parallel else ""))
+        plots_job = plotter.submit(save_plots, sim, gait, folder / "plots")
     if html:
         progress("[5/6] playback page")
         result.files["html"] = viz().export_html(sim, folder / f"playback{tag}.html", ghost=True)
     if mujoco:
-        if walk_job is not None:
-            progress("      MuJoCo (in the second process):")
-            walk = walk_job.collect(progress)
+        if walk_job is None:
+            walk_job = here.submit(mujoco_walk, model, gait, default_law(gait))
         else:
-            walk, lines = mujoco_walk(model, gait, default_law(gait))
-            for line in lines:
-                progress(line)
-        default = replace(default, mujoco=walk)
+            progress("      MuJoCo (in the second process):")
+        default = replace(default, mujoco=walk_job.collect(progress))
     result.default = default
     if run.parallel:
         progress("      paper mode:")
@@ -247,13 +245,9 @@ def _modes(
             progress(DEVICE_HEADER)
             result.device = device_job.collect(progress)
     if plots_job is not None:
-        _add_plots(result, plots_job.collect(progress))
+        for name, path in plots_job.collect(progress).items():
+            result.files[f"plot:{name}"] = path
     _mode_files(result, folder, tag)
-
-
-def _add_plots(result: ReproduceResult, paths: dict[str, Path]) -> None:
-    for name, path in paths.items():
-        result.files[f"plot:{name}"] = path
 
 
 def _mode_files(result: ReproduceResult, folder: Path, tag: str) -> None:
