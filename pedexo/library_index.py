@@ -34,13 +34,13 @@ from .fitting import Child, actuator, fit_exoskeleton
 from .gait import SPEEDS, Gait, GaitOptions, GaitProblem, spatiotemporal
 from .gait.schwartz import check_speed
 from .simulation import default_controller, poincare_analysis
+from .simulation.stability import STABILITY_TOLERANCES
 
 __all__ = [
     "CENSUS_AGES",
     "CHILD_COLUMNS",
     "COLUMNS",
     "NAME",
-    "STABILITY",
     "blank_row",
     "case_key",
     "check_children",
@@ -66,9 +66,6 @@ CHILD_COLUMNS: dict[str, str] = {
 CENSUS_AGES = (6.0, 7.0, 8.0, 9.0, 10.0, 11.0)
 """The ages of a library given neither ages nor children [yr]."""
 
-STABILITY = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
-"""Tolerances of the Poincaré analysis, as :mod:`pedexo.reproduce`'s (exact sensitivities on
-the compiled loop: spectral radius within 3e-6 of tighter runs)."""
 
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*\Z")
 """A child id or option-set name: it becomes part of file names."""
@@ -326,7 +323,7 @@ def plan_cases(
                     },
                     "speed": speed,
                     "options": options,
-                    "stability": dict(STABILITY) if stability else None,
+                    "stability": dict(STABILITY_TOLERANCES) if stability else None,
                     "version": __version__,
                 }
                 case["key"] = case_key(case)

@@ -45,12 +45,12 @@ from .simulation import (
     poincare_analysis,
     simulate,
 )
+from .simulation.stability import STABILITY_TOLERANCES
 
 __all__ = [
     "DEVICE_MUJOCO_DURATION",
     "DURATION",
     "MUJOCO_DURATION",
-    "STABILITY",
     "InlineRunner",
     "Job",
     "Runner",
@@ -70,11 +70,6 @@ MUJOCO_DURATION = 10.0
 DEVICE_MUJOCO_DURATION = 12.0
 """Simulated time of the device candidate's MuJoCo walk [s]: its steps there are 5-10 % longer
 than the rigid ones (the contact's compliance under a rolling foot), 20 of them need 12 s."""
-STABILITY: dict[str, Any] = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
-"""Tolerances of the Poincaré maps (Newton's tolerance 1e-5; ``delta`` is the step of
-``method="fd"``): with the exact sensitivities on the compiled loop the spectral radius is
-within 3e-6 of tighter runs (within 5e-4 with finite differences; see
-:func:`pedexo.poincare_analysis`)."""
 
 Said = list[str]
 
@@ -242,7 +237,7 @@ def _stability(
     if not enabled:
         return None
     try:
-        return poincare_analysis(model, gait, law, **STABILITY, **options)
+        return poincare_analysis(model, gait, law, **STABILITY_TOLERANCES, **options)
     except PedexoError as error:  # no fixed point is a result, reported in the table
         said.append(f"      Poincaré analysis failed: {error}")
         return None

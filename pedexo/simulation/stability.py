@@ -40,6 +40,7 @@ from .sensitivity import SwingTrajectory, integrate_swing, swing_record, swing_s
 
 __all__ = [
     "METHODS",
+    "STABILITY_TOLERANCES",
     "FixedPoint",
     "PoincareResult",
     "fixed_point",
@@ -51,6 +52,12 @@ __all__ = [
 
 METHODS = ("exact", "fd")
 """How :func:`poincare_analysis` differentiates the return map."""
+
+STABILITY_TOLERANCES: dict[str, Any] = {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
+"""The tolerances of the reported analyses (``pedexo reproduce``, the gait library; Newton's
+tolerance 1e-5; ``delta`` is the step of ``method="fd"``): with the exact sensitivities on the
+compiled loop the spectral radius is within 3e-6 of tighter runs, within 5e-4 with finite
+differences (see :func:`poincare_analysis`)."""
 
 SENSITIVITY_STEPS = (1e-3, 5e-4)
 """Largest steps [s] of the variational equations' Runge–Kutta grid: Newton's Jacobians, and
