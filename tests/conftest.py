@@ -3,10 +3,18 @@
 from __future__ import annotations
 
 import functools
+import subprocess
+import sys
 
 import pytest
 
 import pedexo
+
+
+def fresh_python(code: str) -> str:
+    """The standard output of ``code`` run in a fresh interpreter (nothing imported yet)."""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return run.stdout.strip()
 
 
 @functools.cache

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pedexo
 
+from .conftest import fresh_python
+
 ROOT = Path(__file__).resolve().parents[1]
 
 SCRIPT = """
@@ -59,8 +61,7 @@ def test_import_pedexo_does_not_load_the_viz_stage():
         "print(any(m.startswith(('matplotlib', 'meshcat', 'mujoco', 'pedexo.viz')) "
         "for m in sys.modules))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert fresh_python(code) == "False"
 
 
 def test_public_api_resolves():

@@ -4,10 +4,10 @@ trimesh (unusable without viser), and trimesh importable afterwards."""
 from __future__ import annotations
 
 import importlib.util
-import subprocess
-import sys
 
 import pytest
+
+from ..conftest import fresh_python
 
 
 @pytest.mark.skipif(importlib.util.find_spec("viser") is not None, reason="viser installed")
@@ -17,5 +17,4 @@ def test_the_viz_stage_does_not_load_trimesh_for_an_unusable_viewer():
         "import pinocchio.visualize.viser_visualizer as v; assert not v.import_viser_succeed; "
         "import trimesh; print(trimesh.__name__)"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "trimesh"
+    assert fresh_python(code) == "trimesh"
