@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 import pedexo
-from pedexo.gait.budget import MotorBudget, assistance_share, normative_moments
+from pedexo.gait.budget import MotorBudget, assistance_share, normative_peaks
 
 CONFIGS = {
     "point": ("point", {}),
@@ -51,7 +51,6 @@ CONFIGS = {
     ),
     "device": ("rocker", dataclasses.asdict(pedexo.GaitOptions.device())),
 }
-JOINTS = ("stance_hip", "stance_knee", "swing_hip", "swing_knee")
 
 
 def fmt(values, spec=".1f") -> str:
@@ -67,8 +66,7 @@ def measure(age: float, config: str, mujoco_time: float) -> dict:
     started = time.perf_counter()
     gait = pedexo.optimize_gait(model, child, fit=fit, **options)
     wall = time.perf_counter() - started
-    norm = normative_moments()
-    normative = np.array([norm[j]["peak"] for j in JOINTS]) * child.mass
+    normative = normative_peaks() * child.mass
     peak, rms = gait.peak_torques(), gait.rms_torques()
     margins = gait.contact_margins()
     b = gait.bounds
@@ -176,12 +174,11 @@ def basins(ages: list[float]) -> None:
         "same build): objective, peak moment / normative, angles RMS (deg), iterations"
     )
     problem = pedexo.GaitProblem(pedexo.GaitOptions.device())
-    norm = normative_moments()
     previous = None
     for age in sorted(ages):
         child = pedexo.Child.from_age(age)
         model = pedexo.BipedModel.from_child(child, pedexo.fit_exoskeleton(child), foot="rocker")
-        normative = np.array([norm[j]["peak"] for j in JOINTS]) * child.mass
+        normative = normative_peaks() * child.mass
         runs = [("cold", None)] + ([("warm", previous)] if previous is not None else [])
         for kind, initial in runs:
             gait = problem.solve(model, child, initial=initial)  # Free speed

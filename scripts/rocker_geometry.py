@@ -21,9 +21,8 @@ import sys
 import numpy as np
 
 import pedexo
-from pedexo.gait.budget import normative_moments
+from pedexo.gait.budget import normative_peaks
 
-JOINTS = ("stance_hip", "stance_knee", "swing_hip", "swing_knee")
 FOOT_LENGTH = 0.152  # of the height (urdf/config/child.yaml, rocker)
 
 
@@ -39,8 +38,7 @@ def measure(age: float, radius: float, offset: float, mujoco_time: float) -> str
         gait = pedexo.optimize_gait(model, child, fit=fit, options=pedexo.GaitOptions.device())
     except pedexo.PedexoError as error:
         return f"{head} FAILED {error}"
-    norm = normative_moments()
-    normative = np.array([norm[j]["peak"] for j in JOINTS]) * child.mass
+    normative = normative_peaks() * child.mass
     comparison = pedexo.compare_to_normative(gait)
     vertical = comparison.row("grf", "vertical").gait_peak / comparison.weight
     ratios = "/".join(f"{r:.2f}" for r in gait.peak_torques() / normative)

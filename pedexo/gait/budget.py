@@ -25,7 +25,13 @@ from ..conventions import ACTUATED
 from ..fitting import actuator
 from .schwartz import schwartz_curve
 
-__all__ = ["MotorBudget", "assistance_share", "normative_moments", "normative_torque_weights"]
+__all__ = [
+    "MotorBudget",
+    "assistance_share",
+    "normative_moments",
+    "normative_peaks",
+    "normative_torque_weights",
+]
 
 _MOMENTS = {"hip": "Hip Ext/Flexion", "knee": "Knee Ext/Flexion"}
 
@@ -67,6 +73,13 @@ def normative_moments(speed: str = "Free") -> dict[str, dict[str, float]]:
     return {k: out[k] for k in ACTUATED}
 
 
+def normative_peaks(speed: str = "Free") -> np.ndarray:
+    """The normative peak moments (4,) [N·m/kg] of stance hip, stance knee, swing hip and
+    swing knee (:func:`normative_moments`); × the child's mass for N·m."""
+    peaks = normative_moments(speed)
+    return np.array([peaks[joint]["peak"] for joint in ACTUATED])
+
+
 def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, float]:
     """``GaitOptions.torque_weights`` w_i = (1 N·m/kg ÷ p_i)² from the normative peak moments
     p_i [N·m/kg] of stance hip, stance knee, swing hip and swing knee
@@ -74,8 +87,7 @@ def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, 
     torque in units of its normative peak, so that a joint a child loads lightly (the swing
     knee, 0.26 N·m/kg at free speed) costs as much at its peak as the stance hip at its own
     (0.73 N·m/kg). Free speed: (1.90, 7.44, 2.56, 14.7) [-]."""
-    peaks = normative_moments(speed)
-    w = [1.0 / peaks[k]["peak"] ** 2 for k in ACTUATED]
+    w = (1.0 / normative_peaks(speed) ** 2).tolist()
     return (w[0], w[1], w[2], w[3])
 
 

@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ..conventions import ACTUATED, DEFAULT_GROUND_FRICTION
+from ..conventions import DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError
-from .budget import normative_moments, normative_torque_weights
+from .budget import normative_peaks, normative_torque_weights
 
 __all__ = ["DEVICE_REFERENCE_MASS", "METHODS", "GaitOptions"]
 
@@ -201,9 +201,7 @@ class GaitOptions:
             return bound
         if mass is None:
             raise InvalidInputError("mass", mass, "the child's mass for max_moment_ratio")
-        peaks = normative_moments(speed)
-        normative = np.array([peaks[joint]["peak"] for joint in ACTUATED]) * mass
-        return np.minimum(bound, self.max_moment_ratio * normative)
+        return np.minimum(bound, self.max_moment_ratio * normative_peaks(speed) * mass)
 
     def torque_scale(self, mass: float | None) -> float:
         """The torque term's factor (m_ref / m)² for a child of ``mass`` [kg]
