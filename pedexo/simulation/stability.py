@@ -446,37 +446,40 @@ def _settle(
     swing: bool = False,
 ) -> tuple[np.ndarray, int, tuple[np.ndarray, SwingTrajectory] | None]:
     """(pre-impact state, steps, the last step) once two consecutive step periods differ by
-    less than tol, the steps walked by the hybrid loop. ``swing``: the last step is walked
-    again by :func:`integrate_swing` (the same checks as the hybrid loop) from the impact of
-    the pre-impact state before it, and returned as (that state, its trajectory), the data of
-    a first exact Newton step (None when the first step settles); else None."""
+    less than tol. ``swing``: the steps by :func:`integrate_swing` (the hybrid loop's run and
+    checks, on the compiled loop when there is one), and the last step is (its initial
+    pre-impact state, its trajectory), the data of a first exact Newton step (None when the
+    first step settles); else by the hybrid loop, and the last step is None."""
     previous = None
     x = x_start
-    x_minus = x_before = None
+    x_minus = None
+    last = None
     for k in range(1, max_steps + 1):
-        last_start = x  # the post-impact state this step starts from
-        rec = run_hybrid(loop, x, 0.0, max_time, max_impacts=1, record_samples=False)
-        if not rec.impacts or rec.outcome != "completed":
-            raise SolverError(
-                f"Poincaré warm-up failed after {k - 1} steps: {rec.outcome} {rec.detail}",
-                status=rec.outcome,
-            )
-        period = float(rec.impacts[0]["time"])
-        x_before, x_minus = x_minus, rec.impacts[0]["x_minus"]
-        x = rec.impacts[0]["x_plus"]
+        if swing:
+            try:
+                traj = integrate_swing(loop, x, max_time)
+            except SolverError as error:
+                raise SolverError(
+                    f"Poincaré warm-up failed after {k - 1} steps: {error}", status=error.status
+                ) from None
+            period = traj.time
+            last = (x_minus, traj) if x_minus is not None else None
+            x_minus = traj.x_minus
+            x, _ = loop.impact(x_minus)
+        else:
+            rec = run_hybrid(loop, x, 0.0, max_time, max_impacts=1, record_samples=False)
+            if not rec.impacts or rec.outcome != "completed":
+                raise SolverError(
+                    f"Poincaré warm-up failed after {k - 1} steps: {rec.outcome} {rec.detail}",
+                    status=rec.outcome,
+                )
+            period = float(rec.impacts[0]["time"])
+            x_minus, x = rec.impacts[0]["x_minus"], rec.impacts[0]["x_plus"]
         if previous is not None and abs(period - previous) < tol:
             break
         previous = period
     assert x_minus is not None  # max_steps >= 1
-    if not swing or x_before is None:
-        return x_minus, k, None
-    try:
-        traj = integrate_swing(loop, last_start, max_time)
-    except SolverError as error:
-        raise SolverError(
-            f"Poincaré warm-up failed after {k - 1} steps: {error}", status=error.status
-        ) from None
-    return traj.x_minus, k, (x_before, traj)
+    return x_minus, k, last
 
 
 def zero_dynamics_eigenvalue(model: BipedModel, x_minus: np.ndarray) -> float:
