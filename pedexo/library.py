@@ -89,9 +89,9 @@ from .library_index import (
     COLUMNS,
     NAME,
     blank_row,
-    option_set_foot,
     plan_cases,
     plot_library,
+    resolve_option_set,
 )
 
 __all__ = [
@@ -168,8 +168,7 @@ class LibraryOptions:
         for s, name in zip(sets, names):
             if not isinstance(name, str) or not NAME.match(name):
                 raise InvalidInputError("option set name", name, "a name of A-Z a-z 0-9 _ . -")
-            option_set_foot(s)
-            GaitOptions.from_overrides({k: v for k, v in s.items() if k not in ("name", "foot")})
+            resolve_option_set(s)
         if len(set(names)) != len(names):
             raise InvalidInputError("option set names", names, "distinct names")
         workers = self.workers

@@ -40,6 +40,7 @@ __all__ = [
     "CENSUS_AGES",
     "CHILD_COLUMNS",
     "COLUMNS",
+    "FEET",
     "NAME",
     "blank_row",
     "case_key",
@@ -47,6 +48,7 @@ __all__ = [
     "plan_cases",
     "plot_library",
     "read_children",
+    "resolve_option_set",
     "run_case",
 ]
 
@@ -253,12 +255,14 @@ FEET = ("point", "rocker")
 """The feet an option set's ``foot`` may name (default ``"point"``)."""
 
 
-def option_set_foot(option_set: Mapping[str, Any]) -> str:
-    """The ``foot`` of an option set (``"point"`` when it names none), or an error."""
+def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]:
+    """The ``foot`` of an option set (``"point"`` when it names none) and its validated
+    :class:`GaitOptions` (its other keys but ``name``), or an error."""
     foot = option_set.get("foot", "point")
     if foot not in FEET:
         raise InvalidInputError("option set foot", foot, f"one of {FEET}")
-    return str(foot)
+    overrides = {k: v for k, v in option_set.items() if k not in ("name", "foot")}
+    return str(foot), GaitOptions.from_overrides(overrides)
 
 
 def case_key(case: Mapping[str, Any]) -> str:
@@ -297,10 +301,7 @@ def plan_cases(
     sets = option_sets or ({"name": "default"},)
     resolved = []
     for s in sets:
-        foot = option_set_foot(s)
-        chosen = GaitOptions.from_overrides(
-            {k: v for k, v in s.items() if k not in ("name", "foot")}
-        )
+        foot, chosen = resolve_option_set(s)
         options = {k: v for k, v in dataclasses.asdict(chosen).items() if k != "verbose"}
         if foot != "point":  # (point feet add no key: their cache keys stay those of before)
             options["foot"] = foot
