@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import multiprocessing
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -173,17 +174,7 @@ def default_mode(
     walk with every check on and its Poincaré analysis, without its MuJoCo walk
     (:func:`mujoco_walk`, then ``dataclasses.replace(mode, mujoco=walk)``)."""
     gait = optimize_gait(model, child, fit=fit)
-    law = default_law(gait)
-    sim = simulate(model, gait, law, duration=DURATION)
-    progress(
-        f"      {gait.stats['iterations']} iterations, step period {gait.step_period:.4f} s; "
-        f"5 s walk: {sim.outcome}, {len(sim.step_periods)} steps"
-    )
-    said: Said = []
-    poincare = _stability(model, gait, law, said, stability)
-    for line in said:
-        progress(line)
-    return ModeResult("pedexo default", gait, sim, sim, poincare, None)
+    return _feedforward_mode("pedexo default", model, gait, progress, stability)
 
 
 def device_mode(child: Child, fit: Any, stability: bool, mujoco: bool) -> tuple[ModeResult, Said]:
@@ -194,18 +185,30 @@ def device_mode(child: Child, fit: Any, stability: bool, mujoco: bool) -> tuple[
     said: Said = []
     model = BipedModel.from_child(child, fit, foot="rocker")
     gait = optimize_gait(model, child, fit=fit, options=GaitOptions.device())
+    mode = _feedforward_mode("pedexo device (candidate)", model, gait, said.append, stability)
+    if mujoco:
+        walk, lines = mujoco_walk(model, gait, default_law(gait), DEVICE_MUJOCO_DURATION)
+        said += lines
+        mode = replace(mode, mujoco=walk)
+    return mode, said
+
+
+def _feedforward_mode(
+    name: str, model: BipedModel, gait: Gait, say: Callable[[str], None], stability: bool
+) -> ModeResult:
+    """``gait`` under :func:`default_law`: its 5 s walk with every check on and its Poincaré
+    analysis (their lines to ``say``), without a MuJoCo walk."""
     law = default_law(gait)
     sim = simulate(model, gait, law, duration=DURATION)
-    said.append(
+    say(
         f"      {gait.stats['iterations']} iterations, step period {gait.step_period:.4f} s; "
         f"5 s walk: {sim.outcome}, {len(sim.step_periods)} steps"
     )
+    said: Said = []
     poincare = _stability(model, gait, law, said, stability)
-    walk = None
-    if mujoco:
-        walk, lines = mujoco_walk(model, gait, law, DEVICE_MUJOCO_DURATION)
-        said += lines
-    return ModeResult("pedexo device (candidate)", gait, sim, sim, poincare, walk), said
+    for line in said:
+        say(line)
+    return ModeResult(name, gait, sim, sim, poincare, None)
 
 
 def default_law(gait: Gait) -> FeedforwardPD:
