@@ -95,9 +95,10 @@ def reproduce(
     The exoskeleton is set as in the paper's Tables 4 and 6 (thigh length = the child's thigh
     length); the nearest hole of the real frame is reported beside it. ``mujoco``: also walk
     pedexo's default in MuJoCo (skipped, with a note, when MuJoCo is not installed).
-    ``parallel``: compute paper mode and the default's plots in a second process while this
-    one computes the default (``None``: when this process may use two or more cores); the
-    results are the same either way, paper mode's progress lines then come at the end.
+    ``parallel``: compute paper mode and the default's MuJoCo walk (with ``device``: paper
+    mode, the device candidate and the default's plots) in a second process while this one
+    computes the default (``None``: when this process may use two or more cores); the results
+    are the same either way, paper mode's progress lines then come at the end.
     ``device``: also the device-mode candidate (rocker feet, ``GaitOptions.device()``) as a
     third column, computed after paper mode (its files carry ``_device``).
 
