@@ -426,8 +426,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--device",
         action="store_true",
         help="the device-mode candidate (GaitOptions.device()): rocker feet, the torque term "
-        "weighted by the normative moments, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; "
-        "flags given override it",
+        "weighted by the normative moments and scaled to the child's mass, each torque within "
+        "1.45x the child's normative peak, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; flags "
+        "given override it",
     )
     add_dataclass_flags(p, GaitOptions, "gait options (GaitOptions)", skip=("verbose",))
     with_options_file(p)
