@@ -108,21 +108,19 @@ def dynamics_cases() -> list[Case]:
     swing = rooted.free_model.getFrameId("swing_foot")
     free_landing, free_datas = point_contacts(rooted.free_model, free_data, [swing])
 
-    def raw_impact():
-        """What the impact's result takes from raw calls on the extended model: the stance
-        foot's Jacobian (to extend q̇), the impulse dynamics, the trailing foot's velocity."""
-        J = pin.computeFrameJacobian(m, d, qp, foot, lwa)
-        vp[0:2] = -J[0:3:2][:, cols] @ dq
-        v = pin.impulseDynamics(m, d, qp, vp, landing, landing_datas, 0.0, prox)
-        force = landing_datas[0].contact_force.linear
-        return v, force, pin.getFrameJacobian(m, d, foot, lwa)[0:3:2] @ v
-
     def raw_post_impact_velocity():
         """The least a pinned state needs: extend q̇ (the stance foot's Jacobian), then the
         impulse dynamics; no impulse, trailing foot, relabelling or checks."""
         J = pin.computeFrameJacobian(m, d, qp, foot, lwa)
         vp[0:2] = -J[0:3:2][:, cols] @ dq
         return pin.impulseDynamics(m, d, qp, vp, landing, landing_datas, 0.0, prox)
+
+    def raw_impact():
+        """What the impact's result takes from raw calls on the extended model: the post-impact
+        velocity as above, the impulse and the trailing foot's velocity."""
+        v = raw_post_impact_velocity()
+        force = landing_datas[0].contact_force.linear
+        return v, force, pin.getFrameJacobian(m, d, foot, lwa)[0:3:2] @ v
 
     return [
         ("dynamics: M(q)", lambda: model.M(q), "<= 2x peer"),
