@@ -43,6 +43,7 @@ import pinocchio as pin
 from .biped import BipedModel
 from .casadi_twin import BipedCasadi
 from .contacts import point_contacts
+from .rocker import contact_point_jacobian, inelastic_impact
 
 __all__ = ["DoubleSupportCasadi", "DoubleSupportModel"]
 
@@ -137,6 +138,11 @@ class DoubleSupportModel:
         self.lead = biped.stance_foot_frame
         self.trail = biped.swing_foot_frame
         self.B_e = biped.B_e
+        self.radius = float(biped.foot_radius)
+        self._feet = (
+            (self.lead, biped.stance_pitch_gradient),
+            (self.trail, biped.swing_pitch_gradient),
+        )
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
     def _pin(self, x: np.ndarray) -> np.ndarray:
@@ -154,10 +160,11 @@ class DoubleSupportModel:
         pin.forwardKinematics(m, d, qp, vp, np.zeros(7))
         pin.computeJointJacobians(m, d, qp)
         rows, drift = [], []
-        for frame in (self.lead, self.trail):
+        for frame, gradient in self._feet:
             J = pin.getFrameJacobian(m, d, frame, self._lwa)[[0, 2]][:, self.index]
+            # a rocker's rolling constraint (C_x − R φ, C_z): R φ is linear in q, no drift
             a = pin.getFrameClassicalAcceleration(m, d, frame, self._lwa).linear
-            rows.append(J)
+            rows.append(contact_point_jacobian(J, self.radius, gradient))
             drift.append(a[[0, 2]])
         return Me, he, np.vstack(rows), np.concatenate(drift), qe, dqe
 
@@ -194,10 +201,14 @@ class DoubleSupportModel:
         return out
 
     def impact(self, q, dq) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Heel strike with both feet staying down, by ``pin.impulseDynamics`` with two 3-D
-        point contacts: (q⁺, dq⁺) relabelled, Λ_l, Λ_t (2) [N·s] on the landing and the
-        trailing foot. ``q, dq``: single support, stance = the foot that stays down."""
+        """Heel strike with both feet staying down: (q⁺, dq⁺) relabelled, Λ_l, Λ_t (2) [N·s] on
+        the landing and the trailing foot. ``q, dq``: single support, stance = the foot that
+        stays down. Point feet by ``pin.impulseDynamics`` with two 3-D point contacts; rocker
+        feet by the KKT system of both arcs' material contact points (Pinocchio's point
+        contacts would hold the arc's centre, not its lowest point)."""
         q, dq = np.asarray(q, float), np.asarray(dq, float)
+        if self.radius:
+            return self._rocker_impact(q, dq)
         qe, dqe = self.biped.extended_state(q, dq)
         m = self.model
         d = m.createData()
@@ -217,3 +228,9 @@ class DoubleSupportModel:
         lam_l = datas[0].contact_force.linear[[0, 2]].copy()
         lam_t = datas[1].contact_force.linear[[0, 2]].copy()
         return self.biped.relabel(q), self.biped.relabel(dqe_plus[2:]), lam_l, lam_t
+
+    def _rocker_impact(self, q: np.ndarray, dq: np.ndarray):
+        Me, _, J, _, _, dqe = self._terms(q, dq)
+        # rows of _terms: the stance foot (stays down), then the swing foot (lands)
+        dqe_plus, impulse = inelastic_impact(Me, J, dqe)
+        return self.biped.relabel(q), self.biped.relabel(dqe_plus[2:]), impulse[2:], impulse[:2]

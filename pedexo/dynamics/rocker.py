@@ -54,10 +54,10 @@ def contact_point_jacobian(
 def inelastic_impact(
     Me: np.ndarray, J: np.ndarray, dqe: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(q̇_e⁺ (7,), impulse (2,) [N·s]) of a perfectly inelastic impact that stops the point
-    whose Jacobian is ``J`` (2 × 7): the KKT system of (12),
+    """(q̇_e⁺ (7,), impulse (k,) [N·s]) of a perfectly inelastic impact that stops the points
+    whose stacked Jacobian is ``J`` (k × 7; 2 rows per point, x and z): the KKT system of (12),
     [M_e, −Jᵀ; J, 0] [q̇_e⁺; F] = [M_e q̇_e⁻; 0]."""
-    n = Me.shape[0]
-    K = np.block([[Me, -J.T], [J, np.zeros((2, 2))]])
-    sol = np.linalg.solve(K, np.concatenate([Me @ dqe, np.zeros(2)]))
+    n, k = Me.shape[0], J.shape[0]
+    K = np.block([[Me, -J.T], [J, np.zeros((k, k))]])
+    sol = np.linalg.solve(K, np.concatenate([Me @ dqe, np.zeros(k)]))
     return sol[:n], sol[n:]

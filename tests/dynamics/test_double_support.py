@@ -1,25 +1,31 @@
-"""The double-support domain's CasADi functions against Pinocchio (point feet)."""
+"""The double-support domain's CasADi functions against Pinocchio (point and rocker feet)."""
 
 from __future__ import annotations
 
 import functools
 
 import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
 
 import pedexo
 from pedexo.dynamics.biped import BipedModel
 from pedexo.dynamics.casadi_twin import BipedCasadi
 from pedexo.dynamics.double_support import DoubleSupportCasadi, DoubleSupportModel
 
+FEET = ("point", "rocker")
+
 
 @functools.cache
-def models():
-    biped = BipedModel.from_child(pedexo.Child.from_age(8))
+def models(foot: str = "point"):
+    biped = BipedModel.from_child(pedexo.Child.from_age(8), foot=foot)
     return biped, DoubleSupportCasadi(BipedCasadi(biped)), DoubleSupportModel(biped)
 
 
-def test_forward_and_residual():
-    _biped, ds, dm = models()
+@pytest.mark.parametrize("foot", FEET)
+def test_forward_and_residual(foot):
+    _biped, ds, dm = models(foot)
     rng = np.random.default_rng(0)
     for _ in range(5):
         q = np.array([0.05, -0.2, 0.1, 0.25, 0.05]) + 0.05 * rng.standard_normal(5)
@@ -36,8 +42,9 @@ def test_forward_and_residual():
         assert np.max(np.abs(acc)) < 1e-9
 
 
-def test_double_contact_impact_against_impulse_dynamics():
-    biped, ds, dm = models()
+@pytest.mark.parametrize("foot", FEET)
+def test_double_contact_impact_against_pinocchio(foot):
+    biped, ds, dm = models(foot)
     rng = np.random.default_rng(1)
     for _ in range(3):
         q = np.array([0.05, -0.2, 0.1, 0.25, 0.05]) + 0.05 * rng.standard_normal(5)
@@ -49,3 +56,52 @@ def test_double_contact_impact_against_impulse_dynamics():
         assert np.allclose(lam_t, lam_t2, atol=1e-5)
         J = np.asarray(ds.trailing_jacobian(biped.relabel(q)))
         assert np.max(np.abs(J @ dq2)) < 1e-10  # both feet at rest after the strike
+
+    # the landing foot's and the trailing foot's material points at rest (Pinocchio's Jacobians)
+    _, _, J_all, _, _, _ = dm._terms(biped.relabel(q), dq2)
+    _, dqe2 = biped.extended_state(biped.relabel(q), dq2)
+    assert np.max(np.abs(J_all @ dqe2)) < 1e-9
+
+
+def _world_feet(biped: BipedModel, q: np.ndarray) -> np.ndarray:
+    """(leading C_x, C_z, trailing C_x, C_z, leading φ, trailing φ) in the world [m, rad]."""
+    qe = biped.extended(q)
+    x = np.empty(7)
+    x[np.asarray(biped.pin_index)] = qe
+    model, data = biped.model, biped.model.createData()
+    pin.framesForwardKinematics(model, data, x)
+    out = []
+    for frame in (biped.stance_foot_frame, biped.swing_foot_frame):
+        out += [data.oMf[frame].translation[0], data.oMf[frame].translation[2]]
+    out += [biped.stance_pitch_gradient @ q, biped.swing_pitch_gradient @ q]
+    return np.array(out)
+
+
+def test_rocker_double_support_rolls_both_feet():
+    """Integrating the double-support domain of rocker feet (Pinocchio's KKT solve) keeps both
+    arcs' centres at height R and moves each forward by R Δφ, the rolling law, and conserves
+    energy when no torque acts (rolling contact does no work)."""
+    biped, _, dm = models("rocker")
+    R = biped.foot_radius
+    q0 = np.array([0.02, -0.25, 0.15, 0.3, 0.2])
+    # put the trailing foot on the ground: solve E_z(q) = 0 for the trailing hip and knee
+    for _ in range(30):
+        E, J = biped.swing_foot(q0), biped.swing_foot_jacobian(q0)
+        q0[3:5] -= np.linalg.pinv(J[1:2, 3:5]) @ E[1:2]
+    assert abs(biped.swing_foot(q0)[1]) < 1e-12 and -0.6 < biped.swing_foot(q0)[0] < -0.2
+    J = biped.swing_foot_jacobian(q0)
+    _, _, V = np.linalg.svd(J)
+    dq0 = V[2:].T @ np.array([0.4, -0.3, 0.2])  # a velocity consistent with both contacts
+
+    def rhs(_t, x):
+        return np.concatenate([x[5:], dm.forward(x[:5], x[5:], np.zeros(4))[0]])
+
+    sol = solve_ivp(rhs, (0, 0.15), np.concatenate([q0, dq0]), rtol=1e-10, atol=1e-12)
+    start, end = _world_feet(biped, sol.y[:5, 0]), _world_feet(biped, sol.y[:5, -1])
+    assert np.allclose(end[[1, 3]], R, atol=1e-8)
+    assert np.allclose(start[[1, 3]], R, atol=1e-8)
+    rolled = end[[0, 2]] - start[[0, 2]]
+    assert np.allclose(rolled, R * (end[[4, 5]] - start[[4, 5]]), atol=1e-7)
+    assert np.max(np.abs(rolled)) > 1e-3  # the feet did roll
+    energies = [biped.energy(x[:5], x[5:]) for x in sol.y.T]
+    assert np.ptp(energies) < 1e-6 * abs(energies[0])
