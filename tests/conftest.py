@@ -67,6 +67,21 @@ def device_gait(age: float = 8):
     return optimize_gait(model, child, fit=fit, options=GaitOptions.device())
 
 
+@functools.cache
+def two_domain_gait(age: float = 8):
+    """The two-domain gait (double support after the heel strike) of rocker feet under the
+    device-mode options, with its model (built once per session)."""
+    from pedexo.dynamics.biped import BipedModel
+    from pedexo.gait import GaitOptions
+    from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
+
+    child = pedexo.Child.from_age(age)
+    fit = pedexo.fit_exoskeleton(child)
+    model = BipedModel.from_child(child, fit, foot="rocker")
+    options = DoubleSupportOptions(gait=GaitOptions.device())
+    return model, optimize_multidomain_gait(model, child, fit=fit, options=options)
+
+
 @pytest.fixture(scope="session")
 def child8() -> pedexo.Child:
     return pedexo.Child.from_age(8)

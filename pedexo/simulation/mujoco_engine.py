@@ -382,6 +382,9 @@ def simulate_mujoco(
     landing foot's force integrated over the step's first 20 ms, ``impact_flags`` say whether
     it pushed (normal), stayed in the cone (friction) and the trailing foot left the ground
     within those 20 ms; the free foot acceleration is not defined (NaN).
+    ``stats["trailing_contact_times"]`` [s]: how long the trailing foot stayed on the ground
+    from the start and after each touchdown (the double support; None if it never left
+    before the next touchdown).
     """
     o = options
     if o.push is not None:
@@ -436,6 +439,9 @@ def _walk(
     slip_since = flight_since = None
     touching_prev = {stance: True, swing: True}
     landing: dict[str, Any] | None = None
+    # the trailing foot after each touchdown (and at the start): how long it stays down
+    trailing: dict[str, Any] | None = {"leg": swing, "since": 0.0}
+    trailing_times: list[float | None] = []
     step = 0
     u = np.zeros(4)
 
@@ -485,6 +491,9 @@ def _walk(
                 if t - landing["time"] >= 0.02:
                     _close_landing(rec, landing, o.ground_friction)
                     landing = None
+            if trailing is not None and not touching[trailing["leg"]]:
+                trailing_times.append(t - trailing["since"])
+                trailing = None
             if touching[swing] and not touching_prev[swing]:
                 p_sw, p_st = w.foot_position(swing), w.foot_position(stance)
                 if p_sw[0] > p_st[0]:  # touchdown in front: an impact, the legs swap roles
@@ -501,6 +510,9 @@ def _walk(
                     u = relabel_torques(u)  # the motors keep their torques until the tick
                     x_plus = np.concatenate(w.pinned_state(stance))
                     landing = {"time": t, "impulse": np.zeros(2), "trailing_off": False}
+                    if trailing is not None:  # the previous trailing foot never left
+                        trailing_times.append(None)
+                    trailing = {"leg": swing, "since": t}
                     rec.impacts.append(
                         {
                             "time": t,
@@ -550,6 +562,7 @@ def _walk(
     rec.force = np.array(rec.force, dtype=float).reshape(-1, 2)
     rec.stats = {
         "physics_steps": round(d.time / TIMESTEP),
+        "trailing_contact_times": trailing_times,
         "wall_time": time.perf_counter() - wall,
     }
     return rec

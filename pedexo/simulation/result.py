@@ -97,6 +97,9 @@ class Simulation(SimulationMetrics):
         inputs: duration, options, controller (name, gains), gait summary, model facts.
         stats: integrator statistics. version: pedexo version.
         gait, model: the Gait and BipedModel (not saved; rebuilt from the file on load).
+        trailing_force: a two-domain simulation's trailing-foot ground force (N, 2) [N] (x, z;
+            0 in single support), ``None`` otherwise
+            (:func:`~pedexo.simulation.double_support.simulate_double_support`).
     """
 
     t: np.ndarray
@@ -125,6 +128,7 @@ class Simulation(SimulationMetrics):
     version: str = ""
     gait: Any = None
     model: Any = None
+    trailing_force: np.ndarray | None = None
 
     def _repr_html_(self) -> str:
         """The walk playing in a Jupyter cell (a self-contained player; no server stays)."""
@@ -231,6 +235,8 @@ class Simulation(SimulationMetrics):
         }
         arrays = {name: np.asarray(getattr(self, name)) for name in self._ARRAYS}
         arrays["metadata"] = np.array(json.dumps(jsonable(meta), allow_nan=False))
+        if self.trailing_force is not None:
+            arrays["trailing_force"] = np.asarray(self.trailing_force, dtype=float)
         if self.gait is not None:
             arrays["gait_json"] = np.array(json.dumps(jsonable(self.gait.to_dict())))
         if self.model is not None and self.model.urdf is not None:
@@ -300,6 +306,10 @@ class Simulation(SimulationMetrics):
                     model = BipedModel.from_urdf(urdf, stance_leg=leg)
                 except (PedexoError, RuntimeError, ValueError) as error:
                     raise BadFileError(source, "model_urdf", f"a pedexo URDF ({error})") from None
+        if "trailing_force" in contents:
+            arrays["trailing_force"] = float_array(
+                contents["trailing_force"], "trailing_force", source, (n, 2)
+            )
         return cls(
             **arrays,
             stance_leg=stance,

@@ -88,6 +88,11 @@ def test_default_gait_walks_in_mujoco(age):
     # every landing pushed, in the cone, and the trailing foot lifted (the last one is cut off
     # by max_steps before its 20 ms window ends)
     assert mj.impact_flags[:-1].all()
+    # the trailing foot's contact time after each touchdown agrees with those flags: it
+    # leaves within the 20 ms landing window (the single-domain gait has no double support)
+    times = np.array(mj.stats["trailing_contact_times"][1:], dtype=float)
+    assert len(times) >= len(mj.impact_times) - 1
+    assert np.all((times > 0) & (times < 0.02))
 
 
 @pytest.mark.parametrize("age", [8, 6, 11])

@@ -1,0 +1,410 @@
+"""The closed loop of a two-domain gait: single support, heel strike, double support, lift-off.
+
+A two-domain gait (:func:`pedexo.gait.double_support.optimize_multidomain_gait`) keeps both
+feet on the ground for a finite time after each heel strike. :func:`simulate_double_support`
+runs it closed loop on the rigid model, in the leading foot's pinned coordinates in both
+domains (as the optimizer; :mod:`pedexo.dynamics.double_support`):
+
+- **Single support**: the pinned dynamics (10) under ``u = controller(q, dq)``; events: the
+  swing foot lands in front (14), scuffing, a fall, the phase stopping, and the stance foot's
+  contact (normal force 0, the friction cone's edge, its free normal acceleration upward).
+- **Heel strike**: the contact mode is the one the impulses allow (the complementarity of a
+  perfectly inelastic double impact). The trailing foot *stays down* when the double-contact
+  impact (:meth:`DoubleSupportModel.impact`) has both impulses pushing and inside the cone;
+  it *lifts off* when the single-contact impact (12) leaves it moving up, and the step goes
+  straight on in single support. Otherwise the impact is invalid (a failure).
+- **Double support** (3 DoF): the KKT solve of both rolling or point contacts
+  (:meth:`DoubleSupportModel.forward`); events: the trailing foot's normal force reaching 0
+  (its lift-off: single support begins with the same state, nothing relabelled), the leading
+  foot's normal force reaching 0, either force leaving the friction cone, a fall, the phase
+  stopping. A contact violation is a failure at once (no ``contact_grace``), except that the
+  trailing foot reaching the cone's edge while its normal force is below
+  :data:`LIFTOFF_FORCE` (1 % of body weight) is its lift-off: an unloading foot's force
+  always ends at the edge, and it is recorded.
+
+The controller is the same callable in both domains (the default
+:class:`~pedexo.simulation.controllers.FeedforwardPD` of the concatenated gait tracks the double
+support's samples by phase too). With four actuators on three degrees of freedom the PD part
+of the torques shifts load between the feet; the events above say when that breaks a contact.
+
+The integrator is SciPy's ``solve_ivp`` (``SimOptions.integrator``; ``"dopri5"`` means RK45),
+the reference Python path: no compiled loop, sampled control, pushes or reflected inertia
+(an :class:`~pedexo.errors.InvalidInputError` names the option). The result is a
+:class:`~pedexo.simulation.Simulation` (playback, metrics and its file as for single support)
+whose ``trailing_force`` holds the trailing foot's force in double support (0 in single
+support) and whose ``stats["double_support"]`` lists each step's double-support time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..dynamics import BipedModel, PinnedDynamics
+from ..dynamics.double_support import DoubleSupportModel
+from ..errors import InvalidInputError
+from ..fitting import actuator, actuator_friction
+from ..gait import Gait
+from .controllers import Controller, default_controller
+from .options import SimOptions
+from .result import RunRecord, Simulation, build_simulation
+
+__all__ = ["TwoDomainLoop", "simulate_double_support"]
+
+_SS, _DS = "single", "double"
+LIFTOFF_FORCE = 0.01
+"""The trailing foot's normal force [body weights] below which reaching the friction cone's
+edge is its lift-off, not a slip (``stats["double_support"]["liftoff_slips"]`` lists them)."""
+_UNSUPPORTED = {
+    "control_rate": "discrete",
+    "push": "push",
+    "reflected_inertia": "reflected_inertia",
+}
+
+
+class TwoDomainLoop:
+    """Model + controller of both domains: right-hand sides, contact forces, event functions
+    and the heel strike's contact mode (see the module).
+
+    Attributes:
+        model: the :class:`~pedexo.BipedModel` (its stance foot is the leading foot).
+        double: its :class:`~pedexo.dynamics.double_support.DoubleSupportModel`.
+        controller: ``u = controller(q, dq)`` (4,) [N·m].
+        options: the validated :class:`SimOptions`.
+        weight: m g [N].
+    """
+
+    def __init__(self, model: BipedModel, controller: Controller, options: SimOptions):
+        self.model = model
+        self.double = DoubleSupportModel(model)
+        self.controller = controller
+        self.options = options
+        self.weight = model.total_mass * model.g
+        self.peak = actuator().peak_torque
+        self.h_min = options.fall_height * PinnedDynamics(model).leg_length
+        self._last: tuple[Any, dict[str, np.ndarray]] = (None, {})
+
+    # -- torques and dynamics -----------------------------------------------------------
+    def command(self, x: np.ndarray) -> np.ndarray:
+        """The motors' torque at x (saturated if asked) [N·m]."""
+        u = np.asarray(self.controller(x[:5], x[5:]), dtype=float)
+        if u.shape != (4,):
+            raise InvalidInputError("controller output", u.shape, "4 torques")
+        if self.options.saturate:
+            u = np.clip(u, -self.peak, self.peak)
+        return u
+
+    def joint_torque(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return u - actuator_friction(x[6:]) if self.options.friction else u
+
+    def solve(self, domain: str, x: np.ndarray) -> dict[str, np.ndarray]:
+        """q̈ (5), the motors' u (4), the leading/stance force F (2) and the trailing force
+        F_t (2, zero in single support) [N], and the leading foot's free acceleration a (2)
+        [m/s²] (its contact removed, the other kept) at x (the last answer is kept: the event
+        functions ask at the same states)."""
+        key = (domain, np.asarray(x, dtype=float).tobytes())
+        if self._last[0] == key:
+            return self._last[1]
+        self._last = (key, self._solve(domain, np.asarray(x, dtype=float)))
+        return self._last[1]
+
+    def _solve(self, domain: str, x: np.ndarray) -> dict[str, np.ndarray]:
+        q, dq = x[:5], x[5:]
+        u = self.command(x)
+        tau = self.joint_torque(x, u)
+        if domain == _DS:
+            ddq, Fl, Ft = self.double.forward(q, dq, tau)
+            free = self.double.free_accelerations(q, dq, tau)["leading"]
+            return {"ddq": ddq, "u": u, "F": Fl, "F_t": Ft, "a": free}
+        m = self.model
+        return {
+            "ddq": m.forward_dynamics(q, dq, tau),
+            "u": u,
+            "F": m.stance_force(q, dq, tau),
+            "F_t": np.zeros(2),
+            "a": m.free_foot_acceleration(q, dq, tau),
+        }
+
+    def rhs(self, domain: str):
+        def f(_t: float, x: np.ndarray) -> np.ndarray:
+            return np.concatenate([x[5:], self.solve(domain, x)["ddq"]])
+
+        return f
+
+    # -- events -------------------------------------------------------------------------
+    def event_functions(self, domain: str) -> dict[str, Any]:
+        """Terminal events of the domain by name, each a function of (t, x) that crosses
+        zero downwards."""
+        o = self.options
+        mu = o.ground_friction
+        m = self.model
+
+        def swing(x):
+            return m.swing_foot(x[:5])
+
+        def hip_rate(x):
+            return float(m.hip(x[:5], x[5:])[1][0])
+
+        events = {
+            "fall_pitch": lambda t, x: o.fall_pitch - abs(x[0]),
+            "fall_height": lambda t, x: float(m.hip(x[:5])[1]) - self.h_min,
+            "phase": lambda t, x: hip_rate(x) - o.min_phase_rate,
+        }
+        if o.check_stance_force:
+            events["normal"] = lambda t, x: self.solve(domain, x)["F"][1]
+            events["friction"] = lambda t, x: _cone(self.solve(domain, x)["F"], mu)
+            events["liftoff"] = lambda t, x: -self.solve(domain, x)["a"][1]
+        if domain == _DS:
+            events["trailing_liftoff"] = lambda t, x: self.solve(domain, x)["F_t"][1]
+            if o.check_stance_force:
+                events["trailing_friction"] = lambda t, x: _cone(self.solve(domain, x)["F_t"], mu)
+        else:
+            events["impact"] = lambda t, x: (lambda e: e[1] if e[0] > 0 else 1.0)(swing(x))
+            events["scuff"] = lambda t, x: (
+                lambda e: e[1] + o.scuff_tolerance if e[0] <= 0 else 1.0
+            )(swing(x))
+        return events
+
+    def failure(self, name: str, domain: str, x: np.ndarray) -> tuple[str, str]:
+        """(outcome, detail) of a failure event."""
+        s = self.solve(domain, x)
+        foot = "leading" if domain == _DS else "stance"
+        F, Ft = s["F"], s["F_t"]
+        if name == "fall_pitch":
+            return "fall", f"torso pitch {x[0]:.3f} rad beyond ±{self.options.fall_pitch:g} rad"
+        if name == "fall_height":
+            return "fall", f"hip height {float(self.model.hip(x[:5])[1]):.3f} m too low"
+        if name == "phase":
+            return "phase_not_increasing", "the hip stopped moving forward"
+        if name == "normal":
+            return "ground_pulls", f"the ground pulls: {foot} normal force {F[1]:.2f} N"
+        if name in ("friction", "trailing_friction"):
+            force = F if name == "friction" else Ft
+            which = foot if name == "friction" else "trailing"
+            ratio = abs(force[0]) / max(force[1], 1e-12)
+            return "stance_slip", (
+                f"{which} foot slips in {domain} support, |F_T|/F_N = {ratio:.2f} > "
+                f"μ = {self.options.ground_friction:.2f}"
+            )
+        if name == "liftoff":
+            return "stance_liftoff", (
+                f"{foot} foot lifts off: its free normal acceleration is {s['a'][1]:+.2f} m/s²"
+            )
+        e = self.model.swing_foot(x[:5])
+        return "scuffing", f"swing foot at height {e[1] * 1e3:.2f} mm, {e[0] * 1e3:.1f} mm ahead"
+
+    def unloaded(self, x: np.ndarray) -> bool:
+        """The trailing foot's normal force is below :data:`LIFTOFF_FORCE` × m g: where it
+        reaches the cone's edge, it is lifting off (the slip it starts lasts until the force
+        is 0, microseconds at the end of an unloading; recorded, not a failure)."""
+        return bool(self.solve(_DS, x)["F_t"][1] < LIFTOFF_FORCE * self.weight)
+
+    # -- heel strike --------------------------------------------------------------------
+    def heel_strike(self, x: np.ndarray) -> tuple[str, np.ndarray, dict[str, Any]]:
+        """(the next domain, x⁺ relabelled, the impact record) at the pre-impact state x."""
+        mu = self.options.ground_friction
+        q, dq = x[:5], x[5:]
+        q_plus, dq_plus, lam_l, lam_t = self.double.impact(q, dq)
+        stays = _pushes(lam_l, mu) and _pushes(lam_t, mu)
+        info: dict[str, Any] = {"x_minus": np.array(x, dtype=float)}
+        if stays:
+            x_plus = np.concatenate([q_plus, dq_plus])
+            info.update(
+                impulse=np.asarray(lam_l, dtype=float),
+                trailing_impulse=np.asarray(lam_t, dtype=float),
+                trailing_foot_velocity=np.zeros(2),
+                normal_ok=True,
+                friction_ok=True,
+                liftoff_ok=True,
+                valid=True,
+                double_support=True,
+            )
+            # a trailing foot that the torques pull up leaves at once (its force would be < 0)
+            domain = _DS if self.solve(_DS, x_plus)["F_t"][1] > 0 else _SS
+        else:
+            imp = self.model.impact(q, dq, friction=mu)
+            x_plus = np.concatenate([imp.q, imp.dq])
+            info.update(
+                impulse=np.asarray(imp.impulse, dtype=float),
+                trailing_impulse=np.zeros(2),
+                trailing_foot_velocity=np.asarray(imp.trailing_foot_velocity, dtype=float),
+                normal_ok=bool(imp.normal_ok),
+                friction_ok=bool(imp.friction_ok),
+                liftoff_ok=bool(imp.liftoff_ok),
+                valid=bool(imp.valid),
+                double_support=False,
+            )
+            domain = _SS
+        info["x_plus"] = x_plus.copy()
+        return domain, x_plus, info
+
+
+def _cone(force: np.ndarray, mu: float) -> float:
+    return float(mu * force[1] - abs(force[0]))
+
+
+def _pushes(impulse: np.ndarray, mu: float) -> bool:
+    return bool(impulse[1] >= 0 and abs(impulse[0]) <= mu * impulse[1])
+
+
+def simulate_double_support(
+    model: BipedModel,
+    gait: Gait,
+    controller: Controller | None = None,
+    options: SimOptions | Mapping[str, Any] | None = None,
+    *,
+    double_support: bool = True,
+    **overrides: Any,
+) -> Simulation:
+    """Simulate a two-domain gait closed loop on the rigid model (see the module).
+
+    Args:
+        model: the simulated child + exoskeleton.
+        gait: the concatenated gait (``MultiDomainGait.gait``); its first sample, just after a
+            heel strike, is the initial state.
+        controller: ``u = controller(q, dq)``; default :func:`default_controller` (gait).
+        options: a :class:`SimOptions` (or a dict of its fields) with ``overrides`` applied;
+            used: duration, saturate, friction, ground_friction, fall_pitch, fall_height,
+            scuff_tolerance, min_phase_rate, check_stance_force, sample_time, rtol, atol,
+            max_step, max_steps.
+        double_support: the initial state is in double support (the gait's first sample);
+            False starts in single support.
+
+    Returns:
+        The :class:`~pedexo.simulation.Simulation` (``outcome`` as for :func:`simulate`).
+
+    Raises:
+        InvalidInputError: an option this path does not model (sampled control, a push,
+            reflected inertia, the MuJoCo engine).
+    """
+    base = (
+        options if isinstance(options, SimOptions) else SimOptions().replace(**dict(options or {}))
+    )
+    opts = base.replace(**overrides).validated()
+    for name, flag in _UNSUPPORTED.items():
+        if getattr(opts, flag):
+            raise InvalidInputError(name, getattr(opts, name), "off for a two-domain simulation")
+    if opts.engine != "pedexo":
+        raise InvalidInputError("engine", opts.engine, "'pedexo' for a two-domain simulation")
+    controller = default_controller(gait) if controller is None else controller
+    loop = TwoDomainLoop(model, controller, opts)
+    x0 = np.concatenate([gait.q[0], gait.dq[0]])
+    record, extra = _run(loop, x0, _DS if double_support else _SS)
+    sim = build_simulation(record, model, gait, controller, opts)
+    sim.trailing_force = extra.pop("trailing_force")
+    sim.stats = {**sim.stats, "double_support": extra}
+    return sim
+
+
+def _run(loop: TwoDomainLoop, x0: np.ndarray, domain: str) -> tuple[RunRecord, dict[str, Any]]:
+    o = loop.options
+    rec = RunRecord()
+    t, x, step = 0.0, np.array(x0, dtype=float), 0
+    durations: list[float] = []
+    slips: list[dict[str, float]] = []
+    ds_start = 0.0 if domain == _DS else None
+    n_eval = 0
+    grid = o.sample_time * np.arange(math.floor(o.duration / o.sample_time + 1e-9) + 1)
+
+    def emit(times, states) -> None:
+        for ti, xi in zip(times, states):
+            rec.t.append(float(ti))
+            rec.x.append(np.array(xi, dtype=float))
+            rec.step.append(step)
+            domains.append(domain)
+
+    domains: list[str] = []
+    emit([t], [x])
+    while t < o.duration - 1e-12:
+        events = loop.event_functions(domain)
+        funcs = list(events.values())
+        for f in funcs:
+            f.terminal, f.direction = True, -1
+        sol = solve_ivp(
+            loop.rhs(domain),
+            (t, o.duration),
+            x,
+            method="RK45" if o.integrator == "dopri5" else o.integrator,
+            rtol=o.rtol,
+            atol=o.atol,
+            max_step=o.max_step,
+            events=funcs,
+            dense_output=True,
+        )
+        n_eval += int(sol.nfev)
+        if sol.status == -1:
+            rec.outcome, rec.failure_time, rec.detail = "integration_error", t, sol.message
+            break
+        fired = [(te[0], name) for te, name in zip(sol.t_events, events) if len(te)]
+        t_stop = min(fired)[0] if fired else float(sol.t[-1])
+        inside = grid[(grid > t + 1e-12) & (grid < t_stop - 1e-12)]
+        emit(inside, sol.sol(inside).T if len(inside) else [])
+        x = sol.sol(t_stop) if fired else sol.y[:, -1]
+        t = float(t_stop)
+        if not fired:
+            emit([t], [x])
+            break
+        name = min(fired)[1]
+        emit([t], [x])
+        if name == "trailing_friction" and loop.unloaded(x):
+            name = "trailing_liftoff"
+            slips.append({"time": t, "normal_force": float(loop.solve(domain, x)["F_t"][1])})
+        if name == "trailing_liftoff":
+            durations.append(t - (ds_start or 0.0))
+            ds_start, domain = None, _SS
+            continue
+        if name == "impact":
+            if ds_start is not None:  # a heel strike without lift-off is not a step
+                rec.outcome, rec.failure_time = "scuffing", t
+                rec.detail = "the trailing foot never lifted off before the heel strike"
+                break
+            e = loop.model.swing_foot(x[:5])
+            domain, x, info = loop.heel_strike(x)
+            info.update(time=t, step_length=float(e[0]))
+            rec.impacts.append(info)
+            step += 1
+            if not info["valid"]:
+                rec.outcome, rec.failure_time = "invalid_impact", t
+                rec.detail = (
+                    f"impact at t = {t:.4f} s: impulse {np.round(info['impulse'], 3).tolist()} "
+                    f"N·s, trailing foot velocity "
+                    f"{np.round(info['trailing_foot_velocity'], 3).tolist()} m/s"
+                )
+                break
+            if domain == _SS:
+                durations.append(0.0)
+            ds_start = t if domain == _DS else None
+            emit([t], [x])
+            if o.max_steps is not None and len(rec.impacts) >= o.max_steps:
+                break
+            continue
+        rec.outcome, rec.failure_time = loop.failure(name, domain, x)[0], t
+        rec.detail = loop.failure(name, domain, x)[1]
+        break
+    return _outputs(loop, rec, domains, durations, slips, n_eval)
+
+
+def _outputs(loop, rec, domains, durations, slips, n_eval) -> tuple[RunRecord, dict[str, Any]]:
+    """Torques and forces at the samples; the double-support summary."""
+    n = len(rec.t)
+    U, F, Ft, A = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+    for k, (x, domain) in enumerate(zip(rec.x, domains)):
+        s = loop.solve(domain, x)
+        U[k], F[k], Ft[k], A[k] = s["u"], s["F"], s["F_t"], s["a"]
+    rec.u, rec.force, rec.free_acceleration = U, F, A
+    rec.stats = {"rhs_evaluations": n_eval}
+    in_ds = np.array([d == _DS for d in domains], dtype=bool)
+    total = F[:, 1] + Ft[:, 1]
+    extra = {
+        "trailing_force": Ft,
+        "durations": durations,
+        "liftoff_slips": slips,
+        "samples_in_double_support": int(in_ds.sum()),
+        "min_trailing_normal_force": float(Ft[in_ds, 1].min()) if in_ds.any() else None,
+        "max_vertical_force_bw": float(total.max() / loop.weight) if n else None,
+    }
+    return rec, extra

@@ -1,0 +1,103 @@
+"""The two-domain closed loop (pedexo/simulation/double_support.py) against the optimizer's
+step, the work-energy law and its own file."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from scipy.integrate import trapezoid
+
+from pedexo.errors import InvalidInputError
+from pedexo.simulation import Simulation
+from pedexo.simulation.double_support import TwoDomainLoop, simulate_double_support
+from pedexo.simulation.options import SimOptions
+from tests.conftest import two_domain_gait
+
+
+@functools.cache
+def one_step():
+    model, gait = two_domain_gait(8)
+    sim = simulate_double_support(
+        model, gait.gait, duration=0.6, max_steps=1, rtol=1e-9, atol=1e-11, sample_time=2e-4
+    )
+    return model, gait, sim
+
+
+def test_closed_loop_step_reproduces_the_optimized_step():
+    """On the manifold the feedforward-PD controller gives the optimized torques, so the closed
+    loop must walk the optimizer's step: the trailing foot lifts off when its normal force
+    reaches 0 at the optimizer's T_d, and the heel strike comes at its step period with its
+    pre-impact state (to the collocation's accuracy)."""
+    _model, gait, sim = one_step()
+    assert sim.outcome == "completed", sim.failure_detail
+    ds = sim.stats["double_support"]
+    assert ds["durations"][0] == pytest.approx(gait.T_ds, abs=1e-4)
+    assert sim.step_periods[0] == pytest.approx(gait.step_period, abs=1e-3)
+    x_end = np.concatenate([gait.gait.q[-1], gait.gait.dq[-1]])
+    assert np.max(np.abs(sim.pre_impact_states[0][:5] - x_end[:5])) < 1e-3
+    assert np.max(np.abs(sim.pre_impact_states[0] - x_end)) < 1e-2
+    # the heel strike keeps the trailing foot down: both impulses push
+    assert sim.impact_impulses[0][1] > 0
+    first = sim.step == 0
+    t_off = ds["durations"][0]
+    assert np.all(sim.trailing_force[first & (sim.t < t_off - 1e-3), 1] > 0)
+    assert np.all(sim.trailing_force[first & (sim.t > t_off)] == 0)
+    assert sim.trailing_force[-1, 1] > 0  # the next double support
+
+
+def test_both_domains_obey_the_work_energy_law():
+    """Rolling (or pinned) contacts do no work, so in each domain the change of the total
+    energy equals the motors' work ∫ u·q̇ dt (samples every 0.2 ms, trapezoid rule)."""
+    model, _gait, sim = one_step()
+    t_off = sim.stats["double_support"]["durations"][0]
+    E = np.array([model.energy(q, dq) for q, dq in zip(sim.q, sim.dq)])
+    power = np.sum(sim.u * sim.dq[:, 1:], axis=1)
+    k_off = int(np.searchsorted(sim.t, t_off))
+    k_end = int(np.argmax(sim.t >= sim.impact_times[0]))
+    for a, b in ((0, k_off), (k_off, k_end)):
+        work = trapezoid(power[a : b + 1], sim.t[a : b + 1])
+        assert abs(work) > 0.3  # the motors do work in both domains
+        assert E[b] - E[a] == pytest.approx(work, abs=2e-3)
+
+
+def test_the_trailing_foot_stays_where_it_is_in_double_support():
+    model, _gait, sim = one_step()
+    t_off = sim.stats["double_support"]["durations"][0]
+    E = np.array([model.swing_foot(q) for q in sim.q[sim.t <= t_off]])
+    assert np.max(np.abs(E[:, 1])) < 1e-7
+    assert np.ptp(E[:, 0]) < 1e-7  # the rolling-referenced position: no slip
+
+
+def test_file_keeps_the_trailing_force(tmp_path):
+    _model, _gait, sim = one_step()
+    loaded = Simulation.load(sim.save(tmp_path / "walk.npz"))
+    assert np.array_equal(loaded.trailing_force, sim.trailing_force)
+    assert loaded.stats["double_support"]["durations"] == sim.stats["double_support"]["durations"]
+
+
+def test_heel_strike_mode_follows_the_impulses():
+    """The trailing foot stays down when the double impact's impulses push (the optimized
+    heel strike); reversing the pre-impact rates makes the same strike pull the trailing
+    foot, so it must lift off instead (the single-contact impact), or the impact is invalid."""
+    model, _gait, sim = one_step()
+    loop = TwoDomainLoop(model, lambda q, dq: np.zeros(4), SimOptions().validated())
+    x = sim.pre_impact_states[0]
+    domain, _x_plus, info = loop.heel_strike(x)
+    assert info["double_support"] and domain == "double"
+    assert info["trailing_impulse"][1] >= 0
+    reverse = np.concatenate([x[:5], -x[5:]])
+    _q, _dq, _lam_l, lam_t = loop.double.impact(reverse[:5], reverse[5:])
+    assert lam_t[1] < 0
+    _domain, _x, info = loop.heel_strike(reverse)
+    assert not info["double_support"]
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("control_rate", 1000.0), ("push", (0.1, 5.0)), ("engine", "mujoco")]
+)
+def test_unmodelled_options_are_refused(name, value):
+    model, gait, _sim = one_step()
+    with pytest.raises(InvalidInputError, match=name):
+        simulate_double_support(model, gait.gait, **{name: value})
