@@ -41,6 +41,10 @@ class DoubleSupportOptions:
         clearance_power: p of the clearance floor c 4^p τ^p (1 − τ)^p (3: starts flat).
         continuous_torque: torques equal on both sides of the lift-off.
         budget: optional motor budget constraints.
+        ds_tracking_weight: the tracking term's weight in double support.
+        liftoff_checks: fractions of the last double-support interval at which the trailing
+            foot's force must push and stay inside the cone while it unloads (between the
+            collocation points; empty: none).
     """
 
     gait: GaitOptions = field(default_factory=GaitOptions)
@@ -50,6 +54,7 @@ class DoubleSupportOptions:
     continuous_torque: bool = True
     budget: MotorBudget | None = None
     ds_tracking_weight: float = 1.0
+    liftoff_checks: tuple[float, ...] = (0.75, 0.85, 0.92, 0.97)
 
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
@@ -170,10 +175,16 @@ class MultiDomainTranscription:
         add(values[0:12, :], np.tile(_ds_low(f_min, o), Pd), np.tile(_ds_high(f_max), Pd), _DS_ROWS)
         add(values[12, 1:] - E0[0], 0, 0, "trailing_foot_x")
         add(values[13, 1:], 0, 0, "trailing_foot_z")
+        # at σ = 0 the position rows above do not reach the acceleration: without this the
+        # first point's q̈ and F_t would be free, not the contact's (J_E q̈ + J̇_E q̇ = 0)
+        q0, dq0, ddq0 = qd[:, 0], dqd[:, 0], ddqd[:, 0]
+        accel0 = ca.mtimes(ds.trailing_jacobian(q0), ddq0) + ds.trailing_drift(q0, dq0)
+        add(accel0, 0, 0, "trailing_foot_acceleration_start")
         for k in range(self.ds.intervals):
             for expr, name in self.ds.defects(k, Td, qd, dqd, ddqd, ud):
                 add(expr, 0, 0, "ds_" + name)
         add(Zd[20, -1] / weight, 0, 0, "liftoff_normal_force")
+        self._unloading_rows(ds, qd, dqd, ud, mu, weight, add)
 
         # -- single support ------------------------------------------------------------
         qs, dqs, ddqs, us = Zs[0:5, :], Zs[5:10, :], Zs[10:15, :], Zs[15:19, :]
@@ -287,6 +298,27 @@ class MultiDomainTranscription:
         self.g = ca.vertcat(*self._g)
         self.lbg, self.ubg = np.array(self._lbg), np.array(self._ubg)
 
+    def _unloading_rows(self, ds, qd, dqd, ud, mu: float, weight: float, add) -> None:
+        """The trailing foot's force at ``liftoff_checks`` fractions of the last
+        double-support interval, between its collocation points: pushing and inside the cone
+        while it unloads (else a foot that ends at F = 0 can reach the cone's edge, and slip,
+        while still loaded). The state there is the interval's Radau polynomial, the torques
+        its torque polynomial, the force the domain's KKT solve."""
+        col = self.ds
+        d, k = col.degree, col.intervals - 1
+        for frac in self.options.liftoff_checks:
+            w = _lagrange(col.nodes, frac)
+            wu = _lagrange(col.nodes[1:], frac)
+            span = slice(k * d, k * d + d + 1)
+            q = ca.mtimes(qd[:, span], ca.DM(w))
+            dq = ca.mtimes(dqd[:, span], ca.DM(w))
+            u = ca.mtimes(ud[:, k * d + 1 : k * d + d + 1], ca.DM(wu))
+            Ft = ds.forward(q, dq, u)[2]
+            tag = f"@{frac:g}"
+            add(Ft[1] / weight, 0, np.inf, "unloading_normal_force" + tag)
+            add((mu * Ft[1] - Ft[0]) / weight, 0, np.inf, "unloading_friction+" + tag)
+            add((mu * Ft[1] + Ft[0]) / weight, 0, np.inf, "unloading_friction-" + tag)
+
     def unpack(self, x) -> tuple[float, float, np.ndarray, np.ndarray]:
         """(T_d, T_s, Z_d (P_d, 21), Z_s (P_s, 19))."""
         x = np.asarray(x, float).ravel()
@@ -359,6 +391,16 @@ _SS_ROWS = (
     "ss_phase_rate",
     "ss_clearance",
 )
+
+
+def _lagrange(nodes: np.ndarray, x: float) -> np.ndarray:
+    """Weights of the Lagrange polynomial through ``nodes`` at ``x``."""
+    return np.array(
+        [
+            np.prod([(x - nodes[m]) / (nodes[c] - nodes[m]) for m in range(len(nodes)) if m != c])
+            for c in range(len(nodes))
+        ]
+    )
 
 
 def _ds_low(f_min: float, o: GaitOptions) -> np.ndarray:

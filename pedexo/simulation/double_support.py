@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -46,14 +47,19 @@ from scipy.integrate import solve_ivp
 
 from ..dynamics import BipedModel, PinnedDynamics
 from ..dynamics.double_support import DoubleSupportModel
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, PedexoError
 from ..fitting import actuator, actuator_friction
 from ..gait import Gait
 from .controllers import Controller, default_controller
 from .options import SimOptions
 from .result import RunRecord, Simulation, build_simulation
 
-__all__ = ["TwoDomainLoop", "simulate_double_support"]
+__all__ = [
+    "TwoDomainLoop",
+    "TwoDomainStability",
+    "double_support_stability",
+    "simulate_double_support",
+]
 
 _SS, _DS = "single", "double"
 LIFTOFF_FORCE = 0.01
@@ -85,7 +91,8 @@ class TwoDomainLoop:
         self.options = options
         self.weight = model.total_mass * model.g
         self.peak = actuator().peak_torque
-        self.h_min = options.fall_height * PinnedDynamics(model).leg_length
+        self.pinned = PinnedDynamics(model)
+        self.h_min = options.fall_height * self.pinned.leg_length
         self._last: tuple[Any, dict[str, np.ndarray]] = (None, {})
 
     # -- torques and dynamics -----------------------------------------------------------
@@ -118,16 +125,22 @@ class TwoDomainLoop:
         tau = self.joint_torque(x, u)
         if domain == _DS:
             ddq, Fl, Ft = self.double.forward(q, dq, tau)
-            free = self.double.free_accelerations(q, dq, tau)["leading"]
-            return {"ddq": ddq, "u": u, "F": Fl, "F_t": Ft, "a": free}
-        m = self.model
-        return {
-            "ddq": m.forward_dynamics(q, dq, tau),
-            "u": u,
-            "F": m.stance_force(q, dq, tau),
-            "F_t": np.zeros(2),
-            "a": m.free_foot_acceleration(q, dq, tau),
-        }
+            return {"ddq": ddq, "u": u, "tau": tau, "F": Fl, "F_t": Ft}
+        dyn = self.pinned
+        dyn.set_state(q, dq)
+        ddq = np.array(dyn.acceleration(tau)[2:], dtype=float)
+        F = np.array(dyn.contact_force(), dtype=float)
+        a = np.array(dyn.free_foot_acceleration(), dtype=float)
+        dyn.state = None
+        return {"ddq": ddq, "u": u, "tau": tau, "F": F, "F_t": np.zeros(2), "a": a}
+
+    def free_acceleration(self, domain: str, x: np.ndarray) -> np.ndarray:
+        """The leading (stance) foot's acceleration with its contact removed, the other foot's
+        kept (2,) [m/s²]: a_z > 0, it would lift off on its own."""
+        s = self.solve(domain, x)
+        if "a" not in s:
+            s["a"] = self.double.free_accelerations(x[:5], x[5:], s["tau"])["leading"]
+        return s["a"]
 
     def rhs(self, domain: str):
         def f(_t: float, x: np.ndarray) -> np.ndarray:
@@ -157,7 +170,7 @@ class TwoDomainLoop:
         if o.check_stance_force:
             events["normal"] = lambda t, x: self.solve(domain, x)["F"][1]
             events["friction"] = lambda t, x: _cone(self.solve(domain, x)["F"], mu)
-            events["liftoff"] = lambda t, x: -self.solve(domain, x)["a"][1]
+            events["liftoff"] = lambda t, x: -self.free_acceleration(domain, x)[1]
         if domain == _DS:
             events["trailing_liftoff"] = lambda t, x: self.solve(domain, x)["F_t"][1]
             if o.check_stance_force:
@@ -192,7 +205,8 @@ class TwoDomainLoop:
             )
         if name == "liftoff":
             return "stance_liftoff", (
-                f"{foot} foot lifts off: its free normal acceleration is {s['a'][1]:+.2f} m/s²"
+                f"{foot} foot lifts off: its free normal acceleration is "
+                f"{self.free_acceleration(domain, x)[1]:+.2f} m/s²"
             )
         e = self.model.swing_foot(x[:5])
         return "scuffing", f"swing foot at height {e[1] * 1e3:.2f} mm, {e[0] * 1e3:.1f} mm ahead"
@@ -243,11 +257,24 @@ class TwoDomainLoop:
         return domain, x_plus, info
 
 
+def _base_options(options: SimOptions | Mapping[str, Any] | None) -> SimOptions:
+    if isinstance(options, SimOptions):
+        return options
+    return SimOptions().replace(**dict(options or {}))
+
+
 def _cone(force: np.ndarray, mu: float) -> float:
     return float(mu * force[1] - abs(force[0]))
 
 
+ZERO_IMPULSE = 1e-9
+"""[N·s]: an impulse this small is none (a landing at zero velocity), whatever its sign."""
+
+
 def _pushes(impulse: np.ndarray, mu: float) -> bool:
+    """The impulse pushes and lies inside the cone (or is none at all)."""
+    if np.max(np.abs(impulse)) <= ZERO_IMPULSE:
+        return True
     return bool(impulse[1] >= 0 and abs(impulse[0]) <= mu * impulse[1])
 
 
@@ -301,110 +328,262 @@ def simulate_double_support(
 
 
 def _run(loop: TwoDomainLoop, x0: np.ndarray, domain: str) -> tuple[RunRecord, dict[str, Any]]:
-    o = loop.options
-    rec = RunRecord()
-    t, x, step = 0.0, np.array(x0, dtype=float), 0
-    durations: list[float] = []
-    slips: list[dict[str, float]] = []
-    ds_start = 0.0 if domain == _DS else None
-    n_eval = 0
-    grid = o.sample_time * np.arange(math.floor(o.duration / o.sample_time + 1e-9) + 1)
+    walk = _Walk(loop, loop.options.duration, loop.options.max_steps, sample=True)
+    walk.run(x0, domain)
+    return _outputs(loop, walk)
 
-    def emit(times, states) -> None:
+
+class _Walk:
+    """The two domains' event loop from one state: samples on the grid and at every event
+    (``sample``), impacts, lift-offs, the outcome."""
+
+    def __init__(self, loop: TwoDomainLoop, t_end: float, max_impacts: int | None, sample: bool):
+        o = loop.options
+        self.loop, self.t_end, self.max_impacts, self.sample = loop, t_end, max_impacts, sample
+        self.rec = RunRecord()
+        self.domains: list[str] = []
+        self.durations: list[float] = []
+        self.slips: list[dict[str, float]] = []
+        self.n_eval = 0
+        self.step = 0
+        n = math.floor(t_end / o.sample_time + 1e-9) + 1 if sample else 0
+        self.grid = o.sample_time * np.arange(n)
+
+    def emit(self, times, states, domain: str) -> None:
+        if not self.sample:
+            return
         for ti, xi in zip(times, states):
-            rec.t.append(float(ti))
-            rec.x.append(np.array(xi, dtype=float))
-            rec.step.append(step)
-            domains.append(domain)
+            self.rec.t.append(float(ti))
+            self.rec.x.append(np.array(xi, dtype=float))
+            self.rec.step.append(self.step)
+            self.domains.append(domain)
 
-    domains: list[str] = []
-    emit([t], [x])
-    while t < o.duration - 1e-12:
+    def fail(self, t: float, outcome: str, detail: str) -> None:
+        self.rec.outcome, self.rec.failure_time, self.rec.detail = outcome, t, detail
+
+    def segment(self, t: float, x: np.ndarray, domain: str):
+        """Integrate the domain from (t, x) to its first event or the end: (t, x, event)."""
+        o, loop = self.loop.options, self.loop
         events = loop.event_functions(domain)
         funcs = list(events.values())
         for f in funcs:
             f.terminal, f.direction = True, -1
         sol = solve_ivp(
             loop.rhs(domain),
-            (t, o.duration),
+            (t, self.t_end),
             x,
             method="RK45" if o.integrator == "dopri5" else o.integrator,
             rtol=o.rtol,
             atol=o.atol,
             max_step=o.max_step,
             events=funcs,
-            dense_output=True,
+            dense_output=self.sample,
         )
-        n_eval += int(sol.nfev)
+        self.n_eval += int(sol.nfev)
         if sol.status == -1:
-            rec.outcome, rec.failure_time, rec.detail = "integration_error", t, sol.message
-            break
-        fired = [(te[0], name) for te, name in zip(sol.t_events, events) if len(te)]
-        t_stop = min(fired)[0] if fired else float(sol.t[-1])
-        inside = grid[(grid > t + 1e-12) & (grid < t_stop - 1e-12)]
-        emit(inside, sol.sol(inside).T if len(inside) else [])
-        x = sol.sol(t_stop) if fired else sol.y[:, -1]
-        t = float(t_stop)
+            return t, x, "integration_error"
+        fired = [
+            (te[0], xe[0], name)
+            for te, xe, name in zip(sol.t_events, sol.y_events, events)
+            if len(te)
+        ]
         if not fired:
-            emit([t], [x])
-            break
-        name = min(fired)[1]
-        emit([t], [x])
-        if name == "trailing_friction" and loop.unloaded(x):
-            name = "trailing_liftoff"
-            slips.append({"time": t, "normal_force": float(loop.solve(domain, x)["F_t"][1])})
-        if name == "trailing_liftoff":
-            durations.append(t - (ds_start or 0.0))
-            ds_start, domain = None, _SS
-            continue
-        if name == "impact":
-            if ds_start is not None:  # a heel strike without lift-off is not a step
-                rec.outcome, rec.failure_time = "scuffing", t
-                rec.detail = "the trailing foot never lifted off before the heel strike"
+            t_stop, x_stop, name = float(sol.t[-1]), sol.y[:, -1], None
+        else:
+            t_stop, x_stop, name = min(fired, key=lambda f: f[0])
+        inside = self.grid[(self.grid > t + 1e-12) & (self.grid < t_stop - 1e-12)]
+        if len(inside):
+            self.emit(inside, sol.sol(inside).T, domain)
+        self.emit([t_stop], [x_stop], domain)
+        return float(t_stop), np.array(x_stop, dtype=float), name
+
+    def run(self, x0: np.ndarray, domain: str, t0: float = 0.0) -> np.ndarray:
+        """Walk from (t0, x0) in ``domain``; returns the last state."""
+        loop = self.loop
+        t, x = t0, np.array(x0, dtype=float)
+        ds_start = t0 if domain == _DS else None
+        self.emit([t], [x], domain)
+        while t < self.t_end - 1e-12:
+            t, x, name = self.segment(t, x, domain)
+            if name is None:
                 break
-            e = loop.model.swing_foot(x[:5])
-            domain, x, info = loop.heel_strike(x)
-            info.update(time=t, step_length=float(e[0]))
-            rec.impacts.append(info)
-            step += 1
-            if not info["valid"]:
-                rec.outcome, rec.failure_time = "invalid_impact", t
-                rec.detail = (
-                    f"impact at t = {t:.4f} s: impulse {np.round(info['impulse'], 3).tolist()} "
-                    f"N·s, trailing foot velocity "
-                    f"{np.round(info['trailing_foot_velocity'], 3).tolist()} m/s"
+            if name == "integration_error":
+                self.fail(t, name, "the integrator failed (step size or non-finite state)")
+                break
+            if name == "trailing_friction" and loop.unloaded(x):
+                name = "trailing_liftoff"
+                force = float(loop.solve(domain, x)["F_t"][1])
+                self.slips.append({"time": t, "normal_force": force})
+            if name == "trailing_liftoff":
+                self.durations.append(t - (ds_start or 0.0))
+                ds_start, domain = None, _SS
+                continue
+            if name != "impact":
+                self.fail(t, *loop.failure(name, domain, x))
+                break
+            if ds_start is not None:  # a heel strike without lift-off is not a step
+                self.fail(
+                    t, "scuffing", "the trailing foot never lifted off before the heel strike"
                 )
                 break
-            if domain == _SS:
-                durations.append(0.0)
-            ds_start = t if domain == _DS else None
-            emit([t], [x])
-            if o.max_steps is not None and len(rec.impacts) >= o.max_steps:
+            domain, x = self.heel_strike(t, x)
+            if domain is None:
                 break
-            continue
-        rec.outcome, rec.failure_time = loop.failure(name, domain, x)[0], t
-        rec.detail = loop.failure(name, domain, x)[1]
-        break
-    return _outputs(loop, rec, domains, durations, slips, n_eval)
+            ds_start = t if domain == _DS else None
+            if self.max_impacts is not None and len(self.rec.impacts) >= self.max_impacts:
+                break
+        return x
+
+    def heel_strike(self, t: float, x: np.ndarray) -> tuple[str | None, np.ndarray]:
+        e = self.loop.model.swing_foot(x[:5])
+        domain, x_plus, info = self.loop.heel_strike(x)
+        info.update(time=t, step_length=float(e[0]))
+        self.rec.impacts.append(info)
+        self.step += 1
+        if not info["valid"]:
+            self.fail(
+                t,
+                "invalid_impact",
+                f"impact at t = {t:.4f} s: impulse {np.round(info['impulse'], 3).tolist()} "
+                f"N·s, trailing foot velocity "
+                f"{np.round(info['trailing_foot_velocity'], 3).tolist()} m/s",
+            )
+            return None, x_plus
+        if domain == _SS:
+            self.durations.append(0.0)
+        self.emit([t], [x_plus], domain)
+        return domain, x_plus
 
 
-def _outputs(loop, rec, domains, durations, slips, n_eval) -> tuple[RunRecord, dict[str, Any]]:
+def _outputs(loop: TwoDomainLoop, walk: _Walk) -> tuple[RunRecord, dict[str, Any]]:
     """Torques and forces at the samples; the double-support summary."""
+    rec = walk.rec
     n = len(rec.t)
     U, F, Ft, A = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-    for k, (x, domain) in enumerate(zip(rec.x, domains)):
+    for k, (x, domain) in enumerate(zip(rec.x, walk.domains)):
         s = loop.solve(domain, x)
-        U[k], F[k], Ft[k], A[k] = s["u"], s["F"], s["F_t"], s["a"]
+        U[k], F[k], Ft[k] = s["u"], s["F"], s["F_t"]
+        A[k] = loop.free_acceleration(domain, x)
     rec.u, rec.force, rec.free_acceleration = U, F, A
-    rec.stats = {"rhs_evaluations": n_eval}
-    in_ds = np.array([d == _DS for d in domains], dtype=bool)
+    rec.stats = {"rhs_evaluations": walk.n_eval}
+    in_ds = np.array([d == _DS for d in walk.domains], dtype=bool)
     total = F[:, 1] + Ft[:, 1]
     extra = {
         "trailing_force": Ft,
-        "durations": durations,
-        "liftoff_slips": slips,
+        "durations": walk.durations,
+        "liftoff_slips": walk.slips,
         "samples_in_double_support": int(in_ds.sum()),
         "min_trailing_normal_force": float(Ft[in_ds, 1].min()) if in_ds.any() else None,
         "max_vertical_force_bw": float(total.max() / loop.weight) if n else None,
     }
     return rec, extra
+
+
+@dataclass(frozen=True)
+class TwoDomainStability:
+    """The Poincaré return map of a two-domain closed loop on the impact surface S (14).
+
+    Attributes:
+        fixed_point: the pre-impact state x* (10,) [rad, rad/s] after the Newton iterations.
+        jacobian: ∂P/∂x at x* (10 × 10), central differences of the full state (P maps onto
+            S, so one eigenvalue is 0: the direction off S).
+        eigenvalues: its eigenvalues, largest modulus first; spectral_radius: the largest
+            modulus; stable: spectral_radius < 1.
+        residual: max |P(x*) − x*|; iterations: Newton iterations; map_evaluations.
+        double_support_time: the double support of the step from x* [s]; step_period [s].
+    """
+
+    fixed_point: np.ndarray
+    jacobian: np.ndarray
+    eigenvalues: np.ndarray
+    spectral_radius: float
+    stable: bool
+    residual: float
+    iterations: int
+    map_evaluations: int
+    double_support_time: float
+    step_period: float
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+def _return_map(loop: TwoDomainLoop, x_minus: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """(the next pre-impact state, the step's double-support time, its period) from the
+    pre-impact state x_minus: heel strike, double support, single support, the next strike.
+
+    Raises:
+        PedexoError: the step fails (its outcome and detail in the message).
+    """
+    walk = _Walk(loop, 5.0, 2, sample=False)
+    domain, x = walk.heel_strike(0.0, np.asarray(x_minus, dtype=float))
+    if domain is not None:
+        walk.run(x, domain)
+    if walk.rec.outcome != "completed" or len(walk.rec.impacts) < 2:
+        raise PedexoError(f"the step from x* fails: {walk.rec.outcome} ({walk.rec.detail})")
+    impact = walk.rec.impacts[1]
+    return impact["x_minus"], walk.durations[0], float(impact["time"])
+
+
+def double_support_stability(
+    model: BipedModel,
+    gait: Gait,
+    controller: Controller | None = None,
+    options: SimOptions | Mapping[str, Any] | None = None,
+    *,
+    step: float = 1e-6,
+    newton_iterations: int = 2,
+    **overrides: Any,
+) -> TwoDomainStability:
+    """The return map's fixed point and eigenvalues of a two-domain gait's closed loop.
+
+    Starts from the gait's pre-impact state (its last sample), takes ``newton_iterations``
+    Newton steps on P(x) − x with the finite-difference Jacobian (central, ``step`` [rad,
+    rad/s]), and reports the Jacobian's eigenvalues at the result. Default tolerances rtol
+    1e-10, atol 1e-12 (the differences need them). 20 map evaluations per Jacobian.
+
+    Raises:
+        PedexoError: a step of the map fails (no periodic walk to analyse).
+    """
+    base = _base_options(options)
+    opts = base.replace(**{"rtol": 1e-10, "atol": 1e-12, **overrides}).validated()
+    controller = default_controller(gait) if controller is None else controller
+    loop = TwoDomainLoop(model, controller, opts)
+    x = np.concatenate([gait.q[-1], gait.dq[-1]])
+    evaluations = 0
+
+    def jacobian(x0: np.ndarray) -> np.ndarray:
+        nonlocal evaluations
+        J = np.empty((10, 10))
+        for i in range(10):
+            e = np.zeros(10)
+            e[i] = step
+            J[:, i] = (_return_map(loop, x0 + e)[0] - _return_map(loop, x0 - e)[0]) / (2 * step)
+        evaluations += 20
+        return J
+
+    J = jacobian(x)
+    iterations = 0
+    for _ in range(newton_iterations):
+        Px = _return_map(loop, x)[0]
+        evaluations += 1
+        x = x - np.linalg.solve(J - np.eye(10), Px - x)
+        iterations += 1
+    if iterations:
+        J = jacobian(x)
+    Px, t_ds, period = _return_map(loop, x)
+    evaluations += 1
+    eig = np.linalg.eigvals(J)
+    eig = eig[np.argsort(-np.abs(eig))]
+    radius = float(np.abs(eig[0]))
+    return TwoDomainStability(
+        fixed_point=x,
+        jacobian=J,
+        eigenvalues=eig,
+        spectral_radius=radius,
+        stable=radius < 1.0,
+        residual=float(np.max(np.abs(Px - x))),
+        iterations=iterations,
+        map_evaluations=evaluations,
+        double_support_time=t_ds,
+        step_period=period,
+        options=opts.to_dict(),
+    )

@@ -383,8 +383,9 @@ def simulate_mujoco(
     it pushed (normal), stayed in the cone (friction) and the trailing foot left the ground
     within those 20 ms; the free foot acceleration is not defined (NaN).
     ``stats["trailing_contact_times"]`` [s]: how long the trailing foot stayed on the ground
-    from the start and after each touchdown (the double support; None if it never left
-    before the next touchdown).
+    from the start and after each touchdown until it left for at least 5 ms (the double
+    support; a stiff sole's contact flickers; None if it never left before the next
+    touchdown).
     """
     o = options
     if o.push is not None:
@@ -491,9 +492,14 @@ def _walk(
                 if t - landing["time"] >= 0.02:
                     _close_landing(rec, landing, o.ground_friction)
                     landing = None
-            if trailing is not None and not touching[trailing["leg"]]:
-                trailing_times.append(t - trailing["since"])
-                trailing = None
+            if trailing is not None:
+                if touching[trailing["leg"]]:
+                    trailing["off"] = None
+                elif trailing.get("off") is None:
+                    trailing["off"] = t
+                elif t - trailing["off"] >= FLIGHT_TIME:  # off for good, not a soft bounce
+                    trailing_times.append(trailing["off"] - trailing["since"])
+                    trailing = None
             if touching[swing] and not touching_prev[swing]:
                 p_sw, p_st = w.foot_position(swing), w.foot_position(stance)
                 if p_sw[0] > p_st[0]:  # touchdown in front: an impact, the legs swap roles
