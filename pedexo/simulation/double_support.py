@@ -426,9 +426,10 @@ class _Walk:
                     t, "scuffing", "the trailing foot never lifted off before the heel strike"
                 )
                 break
-            domain, x = self.heel_strike(t, x)
-            if domain is None:
+            after, x = self.heel_strike(t, x)
+            if after is None:
                 break
+            domain = after
             ds_start = t if domain == _DS else None
             if self.max_impacts is not None and len(self.rec.impacts) >= self.max_impacts:
                 break
