@@ -9,7 +9,9 @@ body weights, the heel strike's impulses), the rigid two-domain closed loop
 step's double-support time and the trailing foot's normal force at its lift-off slips), and
 MuJoCo's walk (outcome, steps, how long the trailing foot stays down after each touchdown).
 The output is ``docs/double_support_results.txt``.
-Run: ``.venv/bin/python scripts/double_support_rocker.py [ages=8] [duration=5]``.
+With ``stability=1`` it adds the return map's eigenvalues
+(:func:`pedexo.simulation.double_support.double_support_stability`, finite differences: minutes).
+Run: ``.venv/bin/python scripts/double_support_rocker.py [ages=8] [duration=5] [stability=0]``.
 """
 
 from __future__ import annotations
@@ -22,10 +24,10 @@ import numpy as np
 import pedexo
 from pedexo.gait.budget import normative_peaks
 from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
-from pedexo.simulation.double_support import simulate_double_support
+from pedexo.simulation.double_support import double_support_stability, simulate_double_support
 
 
-def main(ages: list[float], duration: float) -> None:
+def main(ages: list[float], duration: float, stability: bool) -> None:
     for age in ages:
         child = pedexo.Child.from_age(age)
         fit = pedexo.fit_exoskeleton(child)
@@ -65,6 +67,18 @@ def main(ages: list[float], duration: float) -> None:
         slips = [round(s["normal_force"], 2) for s in ds["liftoff_slips"]]
         print(f"    trailing normal force where it reached the cone's edge {slips} N")
         print(f"    peak vertical force of both feet {ds['max_vertical_force_bw']:.2f} BW")
+        if stability:
+            started = time.perf_counter()
+            try:
+                r = double_support_stability(model, g.gait, integrator="DOP853")
+                print(
+                    f"  return map ({time.perf_counter() - started:.0f} s, finite differences): "
+                    f"spectral radius {r.spectral_radius:.3f}, |eigenvalues| "
+                    f"{np.round(np.abs(r.eigenvalues[:4]), 3).tolist()}, residual "
+                    f"{r.residual:.1e}, double support {r.double_support_time:.4f} s"
+                )
+            except pedexo.PedexoError as error:
+                print(f"  return map: {error}")
         mj = pedexo.simulate(model, g.gait, engine="mujoco", duration=12.0, ground_friction=0.6)
         times = np.array(mj.stats["trailing_contact_times"], dtype=float)
         print(
@@ -77,4 +91,8 @@ def main(ages: list[float], duration: float) -> None:
 
 if __name__ == "__main__":
     args = dict(a.split("=", 1) for a in sys.argv[1:])
-    main([float(a) for a in args.get("ages", "8").split(",")], float(args.get("duration", "5")))
+    main(
+        [float(a) for a in args.get("ages", "8").split(",")],
+        float(args.get("duration", "5")),
+        args.get("stability", "0") == "1",
+    )

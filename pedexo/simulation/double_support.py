@@ -256,6 +256,30 @@ class TwoDomainLoop:
         info["x_plus"] = x_plus.copy()
         return domain, x_plus, info
 
+    def return_map(
+        self, x_minus: np.ndarray, mode: list[bool] | None = None
+    ) -> tuple[np.ndarray, float, float]:
+        """(the next pre-impact state, the step's double-support time, its period) from the
+        pre-impact state x_minus: heel strike, double support, single support, the next strike
+        (the Poincaré return map on S; ``mode`` collects whether each strike kept the trailing
+        foot down).
+
+        Raises:
+            PedexoError: the step fails (its outcome and detail in the message).
+        """
+        walk = _Walk(self, 5.0, 2, sample=False)
+        domain, x = walk.heel_strike(0.0, np.asarray(x_minus, dtype=float))
+        if mode is not None:
+            mode.append(domain == _DS)
+        if domain is not None:
+            walk.run(x, domain)
+        if walk.rec.outcome != "completed" or len(walk.rec.impacts) < 2:
+            raise PedexoError(
+                f"the step from the pre-impact state fails: {walk.rec.outcome} ({walk.rec.detail})"
+            )
+        impact = walk.rec.impacts[1]
+        return impact["x_minus"], walk.durations[0], float(impact["time"])
+
 
 def _base_options(options: SimOptions | Mapping[str, Any] | None) -> SimOptions:
     if isinstance(options, SimOptions):
@@ -267,8 +291,9 @@ def _cone(force: np.ndarray, mu: float) -> float:
     return float(mu * force[1] - abs(force[0]))
 
 
-ZERO_IMPULSE = 1e-9
-"""[N·s]: an impulse this small is none (a landing at zero velocity), whatever its sign."""
+ZERO_IMPULSE = 1e-6
+"""[N·s]: an impulse this small is none (a landing at zero velocity, to the optimizer's
+tolerance), whatever its sign; heel strikes carry 1-5 N·s."""
 
 
 def _pushes(impulse: np.ndarray, mu: float) -> bool:
@@ -507,23 +532,6 @@ class TwoDomainStability:
     options: dict[str, Any] = field(default_factory=dict)
 
 
-def _return_map(loop: TwoDomainLoop, x_minus: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """(the next pre-impact state, the step's double-support time, its period) from the
-    pre-impact state x_minus: heel strike, double support, single support, the next strike.
-
-    Raises:
-        PedexoError: the step fails (its outcome and detail in the message).
-    """
-    walk = _Walk(loop, 5.0, 2, sample=False)
-    domain, x = walk.heel_strike(0.0, np.asarray(x_minus, dtype=float))
-    if domain is not None:
-        walk.run(x, domain)
-    if walk.rec.outcome != "completed" or len(walk.rec.impacts) < 2:
-        raise PedexoError(f"the step from x* fails: {walk.rec.outcome} ({walk.rec.detail})")
-    impact = walk.rec.impacts[1]
-    return impact["x_minus"], walk.durations[0], float(impact["time"])
-
-
 def double_support_stability(
     model: BipedModel,
     gait: Gait,
@@ -542,7 +550,8 @@ def double_support_stability(
     1e-10, atol 1e-12 (the differences need them). 20 map evaluations per Jacobian.
 
     Raises:
-        PedexoError: a step of the map fails (no periodic walk to analyse).
+        PedexoError: a step of the map fails (no periodic walk to analyse), or the heel
+            strike's contact mode changes within the differences (the map is not smooth).
     """
     base = _base_options(options)
     opts = base.replace(**{"rtol": 1e-10, "atol": 1e-12, **overrides}).validated()
@@ -554,23 +563,39 @@ def double_support_stability(
     def jacobian(x0: np.ndarray) -> np.ndarray:
         nonlocal evaluations
         J = np.empty((10, 10))
+        modes: list[bool] = []
         for i in range(10):
             e = np.zeros(10)
             e[i] = step
-            J[:, i] = (_return_map(loop, x0 + e)[0] - _return_map(loop, x0 - e)[0]) / (2 * step)
-        evaluations += 20
+            try:
+                plus = loop.return_map(x0 + e, modes)[0]
+                minus = loop.return_map(x0 - e, modes)[0]
+            except PedexoError as error:
+                raise PedexoError(
+                    f"the return map is not smooth at x*: a state within ±{step:g} of it "
+                    f"fails ({error})"
+                ) from None
+            J[:, i] = (plus - minus) / (2 * step)
+            evaluations += 2
+            if len(set(modes)) > 1:
+                raise PedexoError(
+                    f"the return map is not smooth at x*: within ±{step:g} the heel strike "
+                    "keeps the trailing foot down for some states and lifts it for others (a "
+                    "landing at zero velocity, where any descent makes the trailing foot lift)"
+                )
         return J
 
+    loop.return_map(x)  # x* itself must walk a step
     J = jacobian(x)
     iterations = 0
     for _ in range(newton_iterations):
-        Px = _return_map(loop, x)[0]
+        Px = loop.return_map(x)[0]
         evaluations += 1
         x = x - np.linalg.solve(J - np.eye(10), Px - x)
         iterations += 1
     if iterations:
         J = jacobian(x)
-    Px, t_ds, period = _return_map(loop, x)
+    Px, t_ds, period = loop.return_map(x)
     evaluations += 1
     eig = np.linalg.eigvals(J)
     eig = eig[np.argsort(-np.abs(eig))]

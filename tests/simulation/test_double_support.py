@@ -10,10 +10,10 @@ import pytest
 from scipy.integrate import trapezoid
 
 from pedexo.errors import InvalidInputError
-from pedexo.simulation import Simulation
+from pedexo.simulation import Simulation, default_controller, poincare_analysis
 from pedexo.simulation.double_support import TwoDomainLoop, simulate_double_support
 from pedexo.simulation.options import SimOptions
-from tests.conftest import two_domain_gait
+from tests.conftest import default_gait, two_domain_gait
 
 
 @functools.cache
@@ -126,3 +126,30 @@ def test_unmodelled_options_are_refused(name, value):
     model, gait, _sim = one_step()
     with pytest.raises(InvalidInputError, match=name):
         simulate_double_support(model, gait.gait, **{name: value})
+
+
+def test_return_map_agrees_with_the_exact_poincare_analysis_in_single_support():
+    """On a single-domain gait every heel strike lifts the trailing foot, so the two-domain
+    loop's return map is the single-domain Poincaré map: along the exact analysis's dominant
+    eigenvector v (its chart vector lifted onto S), P'(x*) v = λ v (central differences)."""
+    gait = default_gait(8)
+    model = gait.model
+    exact = poincare_analysis(model, gait)
+    lam, V = np.linalg.eig(exact.jacobian)
+    k = int(np.argmax(np.abs(lam)))
+    assert abs(lam[k].imag) < 1e-12
+    v = np.insert(np.real(V[:, k]), exact.chart_index, 0.0)
+    x = exact.fixed_point
+    grad = model.swing_foot_jacobian(x[:5])[1]  # the dropped coordinate keeps v on S
+    v[exact.chart_index] = -(grad @ v[:5]) / grad[exact.chart_index]
+    options = SimOptions(rtol=1e-10, atol=1e-12, integrator="DOP853").validated()
+    loop = TwoDomainLoop(model, default_controller(gait), options)
+    h = 1e-4  # the map's noise at these tolerances is ~1e-10: smaller steps amplify it
+    modes: list[bool] = []
+    derivative = (loop.return_map(x + h * v, modes)[0] - loop.return_map(x - h * v, modes)[0]) / (
+        2 * h
+    )
+    assert modes == [False, False]  # both strikes lift the trailing foot
+    assert np.max(np.abs(derivative - lam[k].real * v)) < 1e-3 * np.max(np.abs(v))
+    # and the map's fixed point is the exact analysis's
+    assert np.max(np.abs(loop.return_map(x)[0] - x)) < 1e-5
