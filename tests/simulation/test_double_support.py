@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from scipy.integrate import trapezoid
 
@@ -153,3 +154,25 @@ def test_return_map_agrees_with_the_exact_poincare_analysis_in_single_support():
     assert np.max(np.abs(derivative - lam[k].real * v)) < 1e-3 * np.max(np.abs(v))
     # and the map's fixed point is the exact analysis's
     assert np.max(np.abs(loop.return_map(x)[0] - x)) < 1e-5
+
+
+def test_playback_world_keeps_the_trailing_foot_in_place_during_double_support():
+    """The world configurations that playback and export draw: in double support the trailing
+    arc's centre stays at height R and rolls without slipping (x_C − R φ constant)."""
+    model, _gait, sim = one_step()
+    t, q_world = sim.world_trajectory()
+    t_off = sim.stats["double_support"]["durations"][0]
+    frame = model.model.getFrameId(f"{model.swing_leg}_foot")
+    data = model.model.createData()
+    R = model.foot_radius
+    rolled = []
+    for ti, qw in zip(t, q_world):
+        if ti > t_off:
+            break
+        pin.framesForwardKinematics(model.model, data, qw)
+        c = data.oMf[frame]
+        phi = np.arctan2(c.rotation[0, 2], c.rotation[0, 0])
+        assert c.translation[2] == pytest.approx(R, abs=1e-7)
+        rolled.append(c.translation[0] - R * phi)
+    assert len(rolled) > 50
+    assert np.ptp(rolled) < 1e-7
