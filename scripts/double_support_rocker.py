@@ -86,6 +86,11 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
             + (f" ({mj.failure_detail})" if not mj.completed else "")
         )
         print(f"    trailing foot on the ground after each touchdown {np.round(times, 4)} s")
+        if len(mj.step_periods):
+            print(
+                f"    step periods: mean {np.mean(mj.step_periods):.3f} s (designed "
+                f"{g.step_period:.3f} s), last {np.round(mj.step_periods[-3:], 3).tolist()} s"
+            )
         print(flush=True)
 
 
