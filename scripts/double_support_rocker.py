@@ -10,7 +10,8 @@ step's double-support time and the trailing foot's normal force at its lift-off 
 MuJoCo's walk (outcome, steps, how long the trailing foot stays down after each touchdown).
 The output is ``docs/double_support_results.txt``.
 With ``stability=1`` it adds the return map's eigenvalues
-(:func:`pedexo.simulation.double_support.double_support_stability`, finite differences: minutes).
+(:func:`pedexo.simulation.double_support_stability.double_support_stability`, finite
+differences: minutes).
 Run: ``.venv/bin/python scripts/double_support_rocker.py [ages=8] [duration=5] [stability=0]``.
 """
 
@@ -24,7 +25,8 @@ import numpy as np
 import pedexo
 from pedexo.gait.budget import normative_peaks
 from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
-from pedexo.simulation.double_support import double_support_stability, simulate_double_support
+from pedexo.simulation.double_support import simulate_double_support
+from pedexo.simulation.double_support_stability import double_support_stability
 
 
 def main(ages: list[float], duration: float, stability: bool) -> None:

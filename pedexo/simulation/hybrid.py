@@ -48,7 +48,7 @@ from .compiled_loop import CompiledDormandPrince
 from .controllers import Controller, default_controller
 from .events import CONTACT_OUTCOMES, ContactEpisodes, Event
 from .integrators import DormandPrince, OutcomeError, SolveIvp, make_integrator
-from .options import SimOptions
+from .options import SimOptions, as_sim_options
 from .result import RunRecord, Simulation, build_simulation
 
 __all__ = ["HybridRun", "initial_state", "run_hybrid", "simulate"]
@@ -87,7 +87,7 @@ def simulate(
     Raises:
         InvalidInputError, OutOfRangeError: a bad option or initial state.
     """
-    opts = _options(options).replace(**overrides).validated()
+    opts = as_sim_options(options).replace(**overrides).validated()
     if controller is None:
         controller = default_controller(gait)
     x0 = initial_state(gait, q0, dq0)
@@ -101,16 +101,6 @@ def simulate(
 simulate.__doc__ = f"{simulate.__doc__}\n    Options (:class:`SimOptions`):\n" + (
     SimOptions.__doc__.split("Attributes:\n", 1)[1] if SimOptions.__doc__ else ""
 )
-
-
-def _options(options: SimOptions | Mapping[str, Any] | None) -> SimOptions:
-    if options is None:
-        return SimOptions()
-    if isinstance(options, SimOptions):
-        return options
-    if isinstance(options, Mapping):
-        return SimOptions().replace(**dict(options))
-    raise InvalidInputError("options", options, "a SimOptions or a dict of its fields")
 
 
 def initial_state(gait: Gait, q0: np.ndarray | None, dq0: np.ndarray | None) -> np.ndarray:

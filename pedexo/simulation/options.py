@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -12,7 +13,7 @@ import numpy as np
 from ..conventions import DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError, as_float
 
-__all__ = ["DEFAULT_CONTROL_RATE", "ENGINES", "SOLVE_IVP_METHODS", "SimOptions"]
+__all__ = ["DEFAULT_CONTROL_RATE", "ENGINES", "SOLVE_IVP_METHODS", "SimOptions", "as_sim_options"]
 
 ENGINES = ("pedexo", "mujoco")
 """The simulators ``engine`` may name."""
@@ -216,3 +217,19 @@ class SimOptions:
 
 
 _DEFAULT_MAX_STEP: float = SimOptions.max_step
+
+
+def as_sim_options(options: SimOptions | Mapping[str, Any] | None) -> SimOptions:
+    """``options`` as a :class:`SimOptions`: itself, the defaults with a dict's fields
+    replaced, or the defaults (``None``); not yet validated.
+
+    Raises:
+        InvalidInputError: neither a SimOptions, a dict nor None.
+    """
+    if options is None:
+        return SimOptions()
+    if isinstance(options, SimOptions):
+        return options
+    if isinstance(options, Mapping):
+        return SimOptions().replace(**dict(options))
+    raise InvalidInputError("options", options, "a SimOptions or a dict of its fields")
