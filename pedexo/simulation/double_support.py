@@ -50,7 +50,7 @@ from ..errors import InvalidInputError, PedexoError
 from ..fitting import actuator, actuator_friction
 from ..gait import Gait
 from .controllers import Controller, default_controller
-from .options import SimOptions
+from .options import SimOptions, as_sim_options
 from .result import RunRecord, Simulation, build_simulation
 
 __all__ = ["TwoDomainLoop", "simulate_double_support"]
@@ -59,6 +59,9 @@ _SS, _DS = "single", "double"
 LIFTOFF_FORCE = 0.01
 """The trailing foot's normal force [body weights] below which reaching the friction cone's
 edge is its lift-off, not a slip (``stats["double_support"]["liftoff_slips"]`` lists them)."""
+ZERO_IMPULSE = 1e-6
+"""[N·s]: an impulse this small is none (a landing at zero velocity, to the optimizer's
+tolerance), whatever its sign; heel strikes carry 1-5 N·s."""
 _UNSUPPORTED = {
     "control_rate": "discrete",
     "push": "push",
@@ -279,11 +282,6 @@ def _cone(force: np.ndarray, mu: float) -> float:
     return float(mu * force[1] - abs(force[0]))
 
 
-ZERO_IMPULSE = 1e-6
-"""[N·s]: an impulse this small is none (a landing at zero velocity, to the optimizer's
-tolerance), whatever its sign; heel strikes carry 1-5 N·s."""
-
-
 def _pushes(impulse: np.ndarray, mu: float) -> bool:
     """The impulse pushes and lies inside the cone (or is none at all)."""
     if np.max(np.abs(impulse)) <= ZERO_IMPULSE:
@@ -321,10 +319,7 @@ def simulate_double_support(
         InvalidInputError: an option this path does not model (sampled control, a push,
             reflected inertia, the MuJoCo engine).
     """
-    base = (
-        options if isinstance(options, SimOptions) else SimOptions().replace(**dict(options or {}))
-    )
-    opts = base.replace(**overrides).validated()
+    opts = as_sim_options(options).replace(**overrides).validated()
     for name, flag in _UNSUPPORTED.items():
         if getattr(opts, flag):
             raise InvalidInputError(name, getattr(opts, name), "off for a two-domain simulation")
@@ -417,7 +412,13 @@ class _Walk:
         ds_start = t0 if domain == _DS else None
         self.emit([t], [x], domain)
         while t < self.t_end - 1e-12:
-            t, x, name = self.segment(t, x, domain)
+            try:
+                t, x, name = self.segment(t, x, domain)
+            except InvalidInputError:
+                raise
+            except PedexoError as error:  # a controller that fails on the way (as simulate)
+                self.fail(t, "controller_error", str(error))
+                break
             if name is None:
                 break
             if name == "integration_error":
