@@ -1,5 +1,6 @@
 """The two-domain closed loop (pedexo/simulation/double_support.py) against the optimizer's
-step, the work-energy law and its own file."""
+step, the work-energy law, the complementarity of the heel strike's contact modes, the exact
+single-domain Poincaré analysis, the playback world and its own file."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ def one_step():
     return model, gait, sim
 
 
-def model_landing_descends(sim) -> bool:
+def landing_descends(sim) -> bool:
     x = sim.pre_impact_states[0]
     return bool(sim.model.swing_foot_velocity(x[:5], x[5:])[1] < 0)
 
@@ -47,7 +48,7 @@ def test_closed_loop_step_reproduces_the_optimized_step():
     x_sim = sim.pre_impact_states[0]
     assert np.max(np.abs(x_sim[:5] - x_end[:5])) < 2e-2
     assert np.max(np.abs(x_sim[5:] - x_end[5:])) < 0.06 * np.max(np.abs(x_end[5:]))
-    # the heel strike keeps the trailing foot down: both impulses push
+    # the landing foot's impulse pushes
     assert sim.impact_impulses[0][1] > 0
     first = sim.step == 0
     t_off = ds["durations"][0]
@@ -55,7 +56,7 @@ def test_closed_loop_step_reproduces_the_optimized_step():
     assert np.all(sim.trailing_force[first & (sim.t > t_off)] == 0)
     # the closed loop lands with a small downward speed (the optimum's is 0): such a strike
     # pulls the trailing foot (see test_heel_strike_mode_follows_the_impulses), so it lifts
-    assert model_landing_descends(sim) and sim.trailing_force[-1, 1] == 0
+    assert landing_descends(sim) and sim.trailing_force[-1, 1] == 0
     assert sim.impact_flags[0].all()
 
 
