@@ -34,6 +34,7 @@ __all__ = [
     "Trapezoidal",
     "collocation",
     "knots",
+    "lagrange_weights",
 ]
 
 Defect = tuple[object, str]
@@ -221,6 +222,18 @@ class HermiteSimpson(Collocation):
         return np.column_stack([k, k + 1, k + 2]), basis
 
 
+def lagrange_weights(nodes: np.ndarray, x: float) -> np.ndarray:
+    """Weights w (len(nodes),) of the Lagrange polynomial through ``nodes`` at ``x``: its value
+    there is Σ_c w_c y_c of the values y_c at the nodes."""
+    n = len(nodes)
+    return np.array(
+        [
+            np.prod([(x - nodes[m]) / (nodes[c] - nodes[m]) for m in range(n) if m != c])
+            for c in range(n)
+        ]
+    )
+
+
 class Radau(Collocation):
     """Legendre–Gauss–Radau collocation with ``degree`` points per interval.
 
@@ -254,13 +267,7 @@ class Radau(Collocation):
 
     def start_weights(self) -> np.ndarray:
         """Lagrange weights that extrapolate the first interval's collocated values to τ = 0."""
-        nodes, d = self.nodes[1:], self.degree
-        return np.array(
-            [
-                np.prod([(0.0 - nodes[m]) / (nodes[c] - nodes[m]) for m in range(d) if m != c])
-                for c in range(d)
-            ]
-        )
+        return lagrange_weights(self.nodes[1:], 0.0)
 
     def defects(self, k: int, T, q, dq, ddq, u) -> list[Defect]:
         h = T * float(self.h[k])

@@ -15,7 +15,7 @@ import numpy as np
 from ..dynamics import BipedCasadi, BipedModel
 from ..dynamics.double_support import DoubleSupportCasadi
 from .budget import MotorBudget
-from .collocation import Radau, knots
+from .collocation import Radau, knots, lagrange_weights
 from .options import GaitOptions
 from .reference import ReferenceGait
 
@@ -307,8 +307,8 @@ class MultiDomainTranscription:
         col = self.ds
         d, k = col.degree, col.intervals - 1
         for frac in self.options.liftoff_checks:
-            w = _lagrange(col.nodes, frac)
-            wu = _lagrange(col.nodes[1:], frac)
+            w = lagrange_weights(col.nodes, frac)
+            wu = lagrange_weights(col.nodes[1:], frac)
             span = slice(k * d, k * d + d + 1)
             q = ca.mtimes(qd[:, span], ca.DM(w))
             dq = ca.mtimes(dqd[:, span], ca.DM(w))
@@ -391,16 +391,6 @@ _SS_ROWS = (
     "ss_phase_rate",
     "ss_clearance",
 )
-
-
-def _lagrange(nodes: np.ndarray, x: float) -> np.ndarray:
-    """Weights of the Lagrange polynomial through ``nodes`` at ``x``."""
-    return np.array(
-        [
-            np.prod([(x - nodes[m]) / (nodes[c] - nodes[m]) for m in range(len(nodes)) if m != c])
-            for c in range(len(nodes))
-        ]
-    )
 
 
 def _ds_low(f_min: float, o: GaitOptions) -> np.ndarray:
