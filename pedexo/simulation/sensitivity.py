@@ -457,8 +457,8 @@ def swing_record(loop: ClosedLoop, traj: SwingTrajectory) -> RunRecord:
     rec = RunRecord()
     rec.t = [*times, T, T]
     rec.x = [traj.x0.copy() if t == 0.0 else traj.state(t) for t in times]
-    x_plus, info = loop.impact(traj.x_minus)
-    rec.x += [traj.x_minus.copy(), x_plus]
+    info = traj.impact  # the landing's impact, applied once where the step was integrated
+    rec.x += [traj.x_minus.copy(), np.array(info["x_plus"], dtype=float)]
     rec.step = [0] * (len(times) + 1) + [1]
     info = dict(info, time=T, step_length=traj.step_length)
     rec.impacts = [info]

@@ -465,7 +465,7 @@ def _settle(
             period = traj.time
             last = (x_minus, traj) if x_minus is not None else None
             x_minus = traj.x_minus
-            x, _ = loop.impact(x_minus)
+            x = np.array(traj.impact["x_plus"], dtype=float)
         else:
             rec = run_hybrid(loop, x, 0.0, max_time, max_impacts=1, record_samples=False)
             if not rec.impacts or rec.outcome != "completed":
