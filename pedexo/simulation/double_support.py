@@ -46,7 +46,7 @@ from scipy.integrate import solve_ivp
 
 from ..dynamics import BipedModel, PinnedDynamics
 from ..dynamics.double_support import DoubleSupportModel
-from ..errors import InvalidInputError, PedexoError
+from ..errors import InvalidInputError, PedexoError, SolverError
 from ..fitting import actuator, actuator_friction
 from ..gait import Gait
 from .controllers import Controller, default_controller
@@ -262,7 +262,7 @@ class TwoDomainLoop:
         foot down).
 
         Raises:
-            PedexoError: the step fails (its outcome and detail in the message).
+            SolverError: the step fails (``status`` its outcome; the detail in the message).
         """
         walk = _Walk(self, 5.0, 2, sample=False)
         domain, x = walk.heel_strike(0.0, np.asarray(x_minus, dtype=float))
@@ -271,8 +271,9 @@ class TwoDomainLoop:
         if domain is not None:
             walk.run(x, domain)
         if walk.rec.outcome != "completed" or len(walk.rec.impacts) < 2:
-            raise PedexoError(
-                f"the step from the pre-impact state fails: {walk.rec.outcome} ({walk.rec.detail})"
+            raise SolverError(
+                f"the step from the pre-impact state fails: {walk.rec.outcome} ({walk.rec.detail})",
+                status=walk.rec.outcome,
             )
         impact = walk.rec.impacts[1]
         return impact["x_minus"], walk.durations[0], float(impact["time"])

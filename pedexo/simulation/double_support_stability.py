@@ -1,7 +1,8 @@
 """The stability of a two-domain closed loop: the Poincaré return map on the impact surface S
 (14), heel strike → double support → lift-off → single support → the next heel strike
 (:meth:`~pedexo.simulation.double_support.TwoDomainLoop.return_map`), its fixed point by Newton's
-method and its eigenvalues, from central finite differences of the full state.
+method and its eigenvalues, from central finite differences of the full state (the
+single-domain analysis' :func:`~pedexo.simulation.newton.fixed_point`).
 
 A landing at zero velocity (which the two-domain optimizer can choose) makes the map non-smooth:
 any descent makes the trailing foot lift off at the strike, any ascent keeps it down, so the
@@ -18,10 +19,11 @@ from typing import Any
 import numpy as np
 
 from ..dynamics import BipedModel
-from ..errors import PedexoError
+from ..errors import PedexoError, SolverError
 from ..gait import Gait
 from .controllers import Controller, default_controller
 from .double_support import TwoDomainLoop
+from .newton import fixed_point
 from .options import SimOptions, as_sim_options
 
 __all__ = ["TwoDomainStability", "double_support_stability"]
@@ -32,7 +34,7 @@ class TwoDomainStability:
     """The Poincaré return map of a two-domain closed loop on the impact surface S (14).
 
     Attributes:
-        fixed_point: the pre-impact state x* (10,) [rad, rad/s] after the Newton iterations.
+        fixed_point: the pre-impact state x* (10,) [rad, rad/s] of the periodic step.
         jacobian: ∂P/∂x at x* (10 × 10), central differences of the full state (P maps onto
             S, so one eigenvalue is 0: the direction off S).
         eigenvalues: its eigenvalues, largest modulus first; spectral_radius: the largest
@@ -60,77 +62,63 @@ def double_support_stability(
     controller: Controller | None = None,
     options: SimOptions | Mapping[str, Any] | None = None,
     *,
-    step: float = 1e-6,
-    newton_iterations: int = 2,
+    delta: float = 1e-6,
+    tol: float = 1e-6,
+    max_iterations: int = 8,
     **overrides: Any,
 ) -> TwoDomainStability:
     """The return map's fixed point and eigenvalues of a two-domain gait's closed loop.
 
-    Starts from the gait's pre-impact state (its last sample), takes ``newton_iterations``
-    Newton steps on P(x) − x with the finite-difference Jacobian (central, ``step`` [rad,
-    rad/s]), and reports the Jacobian's eigenvalues at the result. Default tolerances rtol
-    1e-10, atol 1e-12 (the differences need them). 20 map evaluations per Jacobian.
+    From the gait's pre-impact state (its last sample), :func:`~pedexo.simulation.newton.
+    fixed_point` (Newton's method with central finite-difference Jacobians, step ``delta`` ×
+    max(1, |x_i|), to the residual ``tol`` [rad, rad/s]), then the eigenvalues of the
+    Jacobian at the fixed point. Default tolerances rtol 1e-10, atol 1e-12 (the differences
+    need them); 20 map evaluations per Jacobian.
 
     Raises:
-        PedexoError: a step of the map fails (no periodic walk to analyse), or the heel
-            strike's contact mode changes within the differences (the map is not smooth).
+        SolverError: a step of the map fails (no periodic walk to analyse) or Newton's method
+            does not converge.
+        PedexoError: the heel strike's contact mode differs from the first state's at a state
+            the method visits (the map is not smooth there).
     """
-    base = as_sim_options(options)
-    opts = base.replace(**{"rtol": 1e-10, "atol": 1e-12, **overrides}).validated()
+    opts = as_sim_options(options).replace(**{"rtol": 1e-10, "atol": 1e-12, **overrides})
+    opts = opts.validated()
     controller = default_controller(gait) if controller is None else controller
     loop = TwoDomainLoop(model, controller, opts)
-    x = np.concatenate([gait.q[-1], gait.dq[-1]])
-    evaluations = 0
+    nominal: list[bool] = []  # the heel strike's mode at the first state
+    steps: dict[bytes, tuple[float, float]] = {}  # (double support, period) by state
 
-    def jacobian(x0: np.ndarray) -> np.ndarray:
-        nonlocal evaluations
-        J = np.empty((10, 10))
-        modes: list[bool] = []
-        for i in range(10):
-            e = np.zeros(10)
-            e[i] = step
-            try:
-                plus = loop.return_map(x0 + e, modes)[0]
-                minus = loop.return_map(x0 - e, modes)[0]
-            except PedexoError as error:
-                raise PedexoError(
-                    f"the return map is not smooth at x*: a state within ±{step:g} of it "
-                    f"fails ({error})"
-                ) from None
-            J[:, i] = (plus - minus) / (2 * step)
-            evaluations += 2
-            if len(set(modes)) > 1:
-                raise PedexoError(
-                    f"the return map is not smooth at x*: within ±{step:g} the heel strike "
-                    "keeps the trailing foot down for some states and lifts it for others (a "
-                    "landing at zero velocity, where any descent makes the trailing foot lift)"
-                )
-        return J
+    def step_map(x: np.ndarray) -> np.ndarray:
+        mode: list[bool] = []
+        x_next, t_ds, period = loop.return_map(x, mode)
+        if nominal and mode != nominal:
+            raise PedexoError(
+                "the return map is not smooth at x*: near it the heel strike keeps the "
+                "trailing foot down for some states and lifts it for others (a landing at "
+                "zero velocity, where any descent makes the trailing foot lift)"
+            )
+        nominal[:] = mode
+        steps[np.asarray(x, dtype=float).tobytes()] = (t_ds, period)
+        return x_next
 
-    loop.return_map(x)  # x* itself must walk a step
-    J = jacobian(x)
-    iterations = 0
-    for _ in range(newton_iterations):
-        Px = loop.return_map(x)[0]
-        evaluations += 1
-        x = x - np.linalg.solve(J - np.eye(10), Px - x)
-        iterations += 1
-    if iterations:
-        J = jacobian(x)
-    Px, t_ds, period = loop.return_map(x)
-    evaluations += 1
-    eig = np.linalg.eigvals(J)
+    x0 = np.concatenate([gait.q[-1], gait.dq[-1]])
+    try:
+        fp = fixed_point(step_map, x0, tol=tol, max_iterations=max_iterations, delta=delta)
+    except SolverError as error:
+        raise SolverError(f"two-domain return map: {error}", status=error.status) from None
+    eig = np.linalg.eigvals(fp.jacobian)
     eig = eig[np.argsort(-np.abs(eig))]
     radius = float(np.abs(eig[0]))
+    t_ds, period = steps[fp.z.tobytes()]  # fixed_point evaluated the map at its result
     return TwoDomainStability(
-        fixed_point=x,
-        jacobian=J,
+        fixed_point=fp.z,
+        jacobian=fp.jacobian,
         eigenvalues=eig,
         spectral_radius=radius,
         stable=radius < 1.0,
-        residual=float(np.max(np.abs(Px - x))),
-        iterations=iterations,
-        map_evaluations=evaluations,
+        residual=fp.residual,
+        iterations=fp.iterations,
+        map_evaluations=fp.map_evaluations,
         double_support_time=t_ds,
         step_period=period,
         options=opts.to_dict(),
