@@ -90,7 +90,7 @@ class TwoDomainLoop:
         self.peak = actuator().peak_torque
         self.pinned = PinnedDynamics(model)
         self.h_min = options.fall_height * self.pinned.leg_length
-        self._last: tuple[Any, dict[str, np.ndarray]] = (None, {})
+        self._last: tuple[Any, dict[str, Any]] = (None, {})
 
     # -- torques and dynamics -----------------------------------------------------------
     def command(self, x: np.ndarray) -> np.ndarray:
@@ -105,31 +105,33 @@ class TwoDomainLoop:
     def joint_torque(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return u - actuator_friction(x[6:]) if self.options.friction else u
 
-    def solve(self, domain: str, x: np.ndarray) -> dict[str, np.ndarray]:
+    def solve(self, domain: str, x: np.ndarray) -> dict[str, Any]:
         """q̈ (5), the motors' u (4), the leading/stance force F (2) and the trailing force
-        F_t (2, zero in single support) [N], and the leading foot's free acceleration a (2)
-        [m/s²] (its contact removed, the other kept) at x (the last answer is kept: the event
-        functions ask at the same states)."""
+        F_t (2, zero in single support) [N], the hip's height and forward rate over the leading
+        foot [m, m/s] (``hip_height``, ``hip_rate``: the phase rate), and in single support the
+        stance foot's free acceleration a (2) [m/s²] (:meth:`free_acceleration` in both) at x
+        (the last answer is kept: the event functions ask at the same states)."""
         key = (domain, np.asarray(x, dtype=float).tobytes())
         if self._last[0] == key:
             return self._last[1]
         self._last = (key, self._solve(domain, np.asarray(x, dtype=float)))
         return self._last[1]
 
-    def _solve(self, domain: str, x: np.ndarray) -> dict[str, np.ndarray]:
+    def _solve(self, domain: str, x: np.ndarray) -> dict[str, Any]:
         q, dq = x[:5], x[5:]
         u = self.command(x)
         tau = self.joint_torque(x, u)
+        dyn = self.pinned
+        _, hip_rate = dyn.set_state(q, dq)  # the hip over the leading (stance) foot
+        hip = {"hip_height": dyn.hip_height, "hip_rate": hip_rate}
         if domain == _DS:
             ddq, Fl, Ft = self.double.forward(q, dq, tau)
-            return {"ddq": ddq, "u": u, "tau": tau, "F": Fl, "F_t": Ft}
-        dyn = self.pinned
-        dyn.set_state(q, dq)
+            return {"ddq": ddq, "u": u, "tau": tau, "F": Fl, "F_t": Ft, **hip}
         ddq = np.array(dyn.acceleration(tau)[2:], dtype=float)
         F = np.array(dyn.contact_force(), dtype=float)
         a = np.array(dyn.free_foot_acceleration(), dtype=float)
         dyn.state = None
-        return {"ddq": ddq, "u": u, "tau": tau, "F": F, "F_t": np.zeros(2), "a": a}
+        return {"ddq": ddq, "u": u, "tau": tau, "F": F, "F_t": np.zeros(2), "a": a, **hip}
 
     def free_acceleration(self, domain: str, x: np.ndarray) -> np.ndarray:
         """The leading (stance) foot's acceleration with its contact removed, the other foot's
@@ -156,13 +158,10 @@ class TwoDomainLoop:
         def swing(x):
             return m.swing_foot(x[:5])
 
-        def hip_rate(x):
-            return float(m.hip(x[:5], x[5:])[1][0])
-
         events = {
             "fall_pitch": lambda t, x: o.fall_pitch - abs(x[0]),
-            "fall_height": lambda t, x: float(m.hip(x[:5])[1]) - self.h_min,
-            "phase": lambda t, x: hip_rate(x) - o.min_phase_rate,
+            "fall_height": lambda t, x: self.solve(domain, x)["hip_height"] - self.h_min,
+            "phase": lambda t, x: self.solve(domain, x)["hip_rate"] - o.min_phase_rate,
         }
         if o.check_stance_force:
             events["normal"] = lambda t, x: self.solve(domain, x)["F"][1]
@@ -187,7 +186,7 @@ class TwoDomainLoop:
         if name == "fall_pitch":
             return "fall", f"torso pitch {x[0]:.3f} rad beyond ±{self.options.fall_pitch:g} rad"
         if name == "fall_height":
-            return "fall", f"hip height {float(self.model.hip(x[:5])[1]):.3f} m too low"
+            return "fall", f"hip height {s['hip_height']:.3f} m too low"
         if name == "phase":
             return "phase_not_increasing", "the hip stopped moving forward"
         if name == "normal":
