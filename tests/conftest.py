@@ -25,7 +25,7 @@ def urdf_for(age: float, exo: bool = True, snap: bool = True) -> str:
 
 def planar_model(urdf: str):
     """The URDF under the sagittal planar root (x, z, pitch), as pedexo builds it."""
-    from pedexo.dynamics.biped import sagittal_model
+    from pedexo.dynamics.sagittal import sagittal_model
 
     return sagittal_model(urdf)
 

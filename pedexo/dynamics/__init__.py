@@ -15,12 +15,13 @@ Input: URDF text from :mod:`pedexo.fitting`. Output: a :class:`BipedModel`.
 
 from __future__ import annotations
 
-from .biped import BipedModel, Impact, sagittal_model
+from .biped import BipedModel, Impact
 from .casadi_rbd import CasadiDynamics
 from .casadi_twin import BipedCasadi
 from .contacts import point_contacts
 from .pinned import PhaseTorque, PinnedDynamics
 from .rooted import StanceRootedModel
+from .sagittal import sagittal_model
 
 __all__ = [
     "BipedCasadi",

@@ -31,7 +31,6 @@ from ..conventions import (
     DEFAULT_GROUND_FRICTION,
     EXTENDED_COORDINATES,
     LEGS,
-    ROOT_JOINTS,
     leg_joints,
     other_leg,
 )
@@ -39,31 +38,12 @@ from ..errors import InvalidInputError
 from ..fitting import Child, FrameFit, build_urdf
 from .rocker import contact_point_jacobian, foot_radius, inelastic_impact
 from .rooted import StanceRootedModel
+from .sagittal import sagittal_model
 
-__all__ = ["BipedModel", "Impact", "sagittal_model"]
+__all__ = ["BipedModel", "Impact"]
 
 
 _XZ = slice(0, 3, 2)  # rows x and z of a 6-row Jacobian, components x and z of a 3-vector
-
-
-def sagittal_model(urdf: str) -> pin.Model:
-    """The URDF under a sagittal planar root: translations x, z and pitch about +y.
-
-    The root is three 1-DoF joints (``root_x``, ``root_z``, ``root_pitch``) with the URDF's
-    fixed-base tree appended, not one ``JointModelComposite``: Pinocchio 4.1.0 computes the
-    Coriolis matrix and the RNEA/ABA/impulse derivatives of a composite joint wrongly.
-    """
-    fixed = pin.buildModelFromXML(urdf)
-    base = pin.Model()
-    joint = 0
-    for name, joint_model in zip(
-        ROOT_JOINTS, (pin.JointModelPX(), pin.JointModelPZ(), pin.JointModelRY())
-    ):
-        joint = base.addJoint(joint, joint_model, pin.SE3.Identity(), name)
-    frame = base.addFrame(pin.Frame("root", joint, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
-    model = pin.appendModel(base, fixed, frame, pin.SE3.Identity())
-    model.name = fixed.name
-    return model
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,8 @@ from scipy.integrate import solve_ivp  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
 import pedexo  # noqa: E402
-from pedexo.dynamics.biped import BipedModel, Impact, sagittal_model  # noqa: E402
+from pedexo.dynamics.biped import BipedModel, Impact  # noqa: E402
+from pedexo.dynamics.sagittal import sagittal_model  # noqa: E402
 from pedexo.errors import InvalidInputError  # noqa: E402
 
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -225,7 +225,7 @@ def test_planar_dynamics_unchanged(key, base):
     """M, nonLinearEffects and the feet's placements against the URDF of pedexo 3f13928."""
     import pinocchio as pin
 
-    from pedexo.dynamics.biped import sagittal_model
+    from pedexo.dynamics.sagittal import sagittal_model
 
     child, exo = CHILDREN[key]
     model = sagittal_model(pedexo.build_urdf(child, exo=exo, base=base))
