@@ -107,7 +107,7 @@ def double_support_stability(
     except SolverError as error:
         raise SolverError(f"two-domain return map: {error}", status=error.status) from None
     eig = np.linalg.eigvals(fp.jacobian)
-    eig = eig[np.argsort(-np.abs(eig))]
+    eig = eig[np.argsort(-np.abs(eig), kind="stable")]  # as poincare_analysis orders them
     radius = float(np.abs(eig[0]))
     t_ds, period = steps[fp.z.tobytes()]  # fixed_point evaluated the map at its result
     return TwoDomainStability(
