@@ -41,7 +41,6 @@ foot slides on its friction cone's edge faster than 5 cm/s for longer than 10 ms
 from __future__ import annotations
 
 import math
-import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Any, cast
@@ -49,23 +48,20 @@ from typing import Any, cast
 import mujoco
 import numpy as np
 
-from ..conventions import LEGS, ROOT_JOINTS, leg_joints, other_leg, relabel_torques
+from ..conventions import LEGS, ROOT_JOINTS, leg_joints
 from ..dynamics import BipedModel
 from ..errors import InvalidInputError
-from ..fitting import actuator, actuator_friction
+from ..fitting import actuator
 from ..gait import Gait
 from .controllers import Controller
+from .mujoco_loop import TIMESTEP, run_ticks
 from .options import DEFAULT_CONTROL_RATE, SimOptions
-from .result import RunRecord, Simulation, build_simulation
+from .result import Simulation, build_simulation
 
 __all__ = ["ContactParameters", "MujocoWalker", "build_spec", "simulate_mujoco"]
 
 FOOT_LINKS = ("left_foot", "right_foot")
 """The URDF links that hold the contact spheres."""
-TIMESTEP = 1e-4
-"""MuJoCo's physics step [s]."""
-SLIP_SPEED, SLIP_TIME, FLIGHT_TIME = 0.05, 0.01, 0.005
-"""A slip: sliding faster than 5 cm/s for 10 ms; a lift-off: no foot down for 5 ms."""
 
 
 @dataclass(frozen=True)
@@ -402,7 +398,7 @@ def simulate_mujoco(
     stance = model.stance_leg
     walker.set_pinned_state(x0[:5], x0[5:], stance)
     leg_length = float(model.extended(np.zeros(5))[1])  # hip height with straight legs
-    record = _walk(walker, controller, o, stance, substeps, period, leg_length, act.peak_torque)
+    record = run_ticks(walker, controller, o, stance, substeps, period, leg_length, act.peak_torque)
     sim = build_simulation(record, model, gait, controller, o)
     sim.inputs["engine"] = {
         "name": "mujoco",
@@ -416,170 +412,3 @@ def simulate_mujoco(
         "condim": 3,
     }
     return sim
-
-
-def _walk(
-    w: MujocoWalker,
-    controller: Controller,
-    o: SimOptions,
-    stance: str,
-    substeps: int,
-    period: float,
-    leg_length: float,
-    peak: float,
-) -> RunRecord:
-    """The tick loop of :func:`simulate_mujoco`; returns the run's record."""
-    m, d = w.m, w.d
-    rec = RunRecord()
-    wall = time.perf_counter()
-    swing = other_leg(stance)
-    dof = {leg: w.order[leg][1][3:5] for leg in LEGS}  # (hip, knee) dof of each leg
-    n_ticks = math.floor(o.duration / period + 1e-9)
-    h_min = o.fall_height * leg_length
-    root_pitch = int(w.order[stance][0][2])
-    slip_since = flight_since = None
-    touching_prev = {stance: True, swing: True}
-    landing: dict[str, Any] | None = None
-    # the trailing foot after each touchdown (and at the start): how long it stays down
-    trailing: dict[str, Any] | None = {"leg": swing, "since": 0.0}
-    trailing_times: list[float | None] = []
-    step = 0
-    u = np.zeros(4)
-
-    # A row's stance force is the mean over the physics steps that follow it until the next
-    # row (a force plate's 1 kHz sample): the instantaneous force of a stiff sole chatters.
-    mean: dict[str, Any] = {"row": -1, "sum": np.zeros(2), "n": 0}
-
-    def close_row() -> None:
-        if mean["row"] >= 0 and mean["n"]:
-            rec.force[mean["row"]] = mean["sum"] / mean["n"]
-
-    def sample(t: float, u_row: np.ndarray) -> None:
-        close_row()
-        q, dq = w.pinned_state(stance)
-        rec.t.append(t)
-        rec.x.append(np.concatenate([q, dq]))
-        rec.u.append(u_row.copy())
-        rec.force.append(w.foot_forces()[stance])
-        rec.step.append(step)
-        mean.update(row=len(rec.t) - 1, sum=np.zeros(2), n=0)
-
-    def fail(t: float, outcome: str, detail: str) -> None:
-        rec.outcome, rec.failure_time, rec.detail = outcome, float(t), detail
-
-    # the motors' dofs, stance leg's first: the same four either way, so the rest of
-    # qfrc_applied stays zero
-    applied = {leg: np.concatenate([dof[leg], dof[other_leg(leg)]]) for leg in LEGS}
-    d.qfrc_applied[:] = 0.0
-    for _ in range(n_ticks):
-        q, dq = w.pinned_state(stance)
-        u = np.asarray(controller(q, dq), dtype=float)
-        if o.saturate:
-            u = np.clip(u, -peak, peak)
-        sample(float(d.time), u)
-        for _ in range(substeps):
-            tau = u - actuator_friction(d.qvel[w.order[stance][1][3:]]) if o.friction else u
-            d.qfrc_applied[applied[stance]] = tau
-            mujoco.mj_step(m, d)
-            t = float(d.time)
-            forces, touching = w.contacts()
-            mean["sum"] += forces[stance]
-            mean["n"] += 1
-            if landing is not None:
-                landing["impulse"] += forces[stance] * TIMESTEP
-                if not touching[swing]:
-                    landing["trailing_off"] = True
-                if t - landing["time"] >= 0.02:
-                    _close_landing(rec, landing, o.ground_friction)
-                    landing = None
-            if trailing is not None:
-                if touching[trailing["leg"]]:
-                    trailing["off"] = None
-                elif trailing.get("off") is None:
-                    trailing["off"] = t
-                elif t - trailing["off"] >= FLIGHT_TIME:  # off for good, not a soft bounce
-                    trailing_times.append(trailing["off"] - trailing["since"])
-                    trailing = None
-            if touching[swing] and not touching_prev[swing]:
-                p_sw, p_st = w.foot_position(swing), w.foot_position(stance)
-                if p_sw[0] > p_st[0]:  # touchdown in front: an impact, the legs swap roles
-                    if landing is not None:
-                        _close_landing(rec, landing, o.ground_friction)
-                    x_minus = np.concatenate(w.pinned_state(stance))
-                    close_row()
-                    so_far = rec.force[mean["row"]]
-                    sample(t, u)  # the pre-impact row: the force of the tick so far
-                    rec.force[-1] = so_far
-                    mean["n"] = 0
-                    stance, swing = swing, stance
-                    step += 1
-                    u = relabel_torques(u)  # the motors keep their torques until the tick
-                    x_plus = np.concatenate(w.pinned_state(stance))
-                    landing = {"time": t, "impulse": np.zeros(2), "trailing_off": False}
-                    if trailing is not None:  # the previous trailing foot never left
-                        trailing_times.append(None)
-                    trailing = {"leg": swing, "since": t}
-                    rec.impacts.append(
-                        {
-                            "time": t,
-                            "step_length": w.step_length(swing, stance),  # swapped above
-                            "x_minus": x_minus,
-                            "x_plus": x_plus,
-                            "trailing_foot_velocity": np.full(2, np.nan),
-                        }
-                    )
-                    sample(t, u)
-                    slip_since = None
-            touching_prev = touching
-            pitch = float(d.qpos[root_pitch])
-            hip = w.hip_height(stance)
-            if abs(pitch) > o.fall_pitch or hip < h_min:
-                fail(t, "fall", f"torso pitch {pitch:.3f} rad, hip height {hip:.3f} m")
-                break
-            if not (touching["left"] or touching["right"]):
-                flight_since = t if flight_since is None else flight_since
-                if t - flight_since > FLIGHT_TIME:
-                    fail(t, "stance_liftoff", f"no foot on the ground since {flight_since:.4f} s")
-                    break
-            else:
-                flight_since = None
-            f = forces[stance]  # the state has not moved since the contacts were read
-            on_edge = f[1] > 0 and abs(f[0]) >= 0.98 * o.ground_friction * f[1]
-            v = w.foot_speed(stance) if touching[stance] and on_edge else 0.0
-            if abs(v) > SLIP_SPEED:
-                slip_since = t if slip_since is None else slip_since
-                if t - slip_since > SLIP_TIME:
-                    detail = f"{stance} foot sliding at {v:.3f} m/s since {slip_since:.4f} s"
-                    fail(t, "stance_slip", detail)
-                    break
-            else:
-                slip_since = None
-        if rec.outcome != "completed":
-            break
-        if o.max_steps is not None and len(rec.impacts) >= o.max_steps:
-            break
-    if landing is not None:
-        _close_landing(rec, landing, o.ground_friction)
-    if rec.t[-1] < float(d.time):
-        sample(float(d.time), u)
-    close_row()
-    rec.free_acceleration = np.full((len(rec.t), 2), np.nan)
-    rec.u = np.array(rec.u, dtype=float).reshape(-1, 4)
-    rec.force = np.array(rec.force, dtype=float).reshape(-1, 2)
-    rec.stats = {
-        "physics_steps": round(d.time / TIMESTEP),
-        "trailing_contact_times": trailing_times,
-        "wall_time": time.perf_counter() - wall,
-    }
-    return rec
-
-
-def _close_landing(rec: RunRecord, landing: dict[str, Any], mu: float) -> None:
-    """The landing's impulse and flags, on its impact record (the last one)."""
-    impact = rec.impacts[-1]
-    impulse = landing["impulse"]
-    impact["impulse"] = impulse
-    impact["normal_ok"] = bool(impulse[1] > 0)
-    impact["friction_ok"] = bool(abs(impulse[0]) <= mu * impulse[1])
-    impact["liftoff_ok"] = bool(landing["trailing_off"])
-    impact["valid"] = impact["normal_ok"] and impact["friction_ok"] and impact["liftoff_ok"]

@@ -39,10 +39,11 @@ def _figure(rows: int, cols: int, figsize: tuple[float, float], **kwargs: Any):
 
 
 def _save(fig, path: str | Path) -> Path:
+    fig.tight_layout()
     try:
         return write_atomic(
             path,
-            lambda stream: fig.savefig(stream, format="png", dpi=110, bbox_inches="tight"),
+            lambda stream: fig.savefig(stream, format="png", dpi=110),
             binary=True,
         )
     finally:
