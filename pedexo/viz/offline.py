@@ -26,6 +26,7 @@ from typing import Any
 
 import meshcat
 import meshcat.geometry
+import msgpack
 import umsgpack
 
 with warnings.catch_warnings():  # meshcat 0.3.2 imports zmq.eventloop.ioloop (deprecated)
@@ -72,9 +73,8 @@ class OfflineWindow:
     def send(self, command: Any) -> None:
         """Apply one meshcat command (``SetObject``, ``SetTransform``, …) to the scene."""
         data = command.lower()
-        self._handle(
-            [data["type"].encode("utf-8"), data["path"].encode("utf-8"), umsgpack.packb(data)]
-        )
+        packed = msgpack.packb(data, default=_ext)  # umsgpack's bytes, 20x faster (C)
+        self._handle([data["type"].encode("utf-8"), data["path"].encode("utf-8"), packed])
 
     def get_scene(self) -> str:
         """The self-contained HTML page of the scene."""
@@ -82,6 +82,13 @@ class OfflineWindow:
 
     def close(self) -> None:
         """Nothing to close (the window holds no socket)."""
+
+
+def _ext(value: Any) -> msgpack.ExtType:
+    """meshcat's typed arrays (``umsgpack.Ext``) as msgpack extension types."""
+    if isinstance(value, umsgpack.Ext):
+        return msgpack.ExtType(value.type, value.data)
+    raise TypeError(f"cannot pack {type(value).__name__}")
 
 
 def offline_visualizer() -> meshcat.Visualizer:

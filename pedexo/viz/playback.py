@@ -330,14 +330,44 @@ def animate(
         return
     anim = Animation(default_framerate=fps)
     keys = (t - t[0]) * fps  # [frames]
+    # what frame[name].set_transform(T) keys, with the quaternions of all frames at once
+    poses = [(names, P[..., :3, 3].tolist(), js_quaternions(P).tolist()) for names, P in tracks]
     for i, key in enumerate(keys):
         with anim.at_frame(vis, float(key)) as frame:
-            for node_names, P in tracks:
-                for name, T in zip(node_names, P[i], strict=True):
-                    frame[name].set_transform(T)
+            for node_names, positions, quaternions in poses:
+                for name, p, quat in zip(node_names, positions[i], quaternions[i], strict=True):
+                    node = frame[name]
+                    node.set_property("position", "vector3", p)
+                    node.set_property("quaternion", "quaternion", quat)
             if follow_camera:
                 frame.set_property("position", "vector3", [-float(target_x[i]), 0.0, -target_z])
     vis.set_animation(anim, play=True, repetitions=repetitions)
+
+
+def js_quaternions(transforms: np.ndarray) -> np.ndarray:
+    """The rotations of homogeneous transforms (..., 4, 4) as unit quaternions (..., 4) in
+    three.js order (x, y, z, w), w ≥ 0: what ``meshcat.animation.js_quaternion`` gives one
+    matrix at a time (by an eigendecomposition), for all at once by Shepperd's method (the
+    largest of w, x, y, z from the diagonal, the others from the off-diagonal terms)."""
+    R = transforms[..., :3, :3]
+    R = R / np.linalg.norm(R, axis=-2, keepdims=True)  # meshcat's scaling, if any, removed
+    d0, d1, d2 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
+    a = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
+    b = R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1]
+    largest = np.stack([1 + d0 + d1 + d2, 1 + d0 - d1 - d2, 1 - d0 + d1 - d2, 1 - d0 - d1 + d2])
+    k = largest.argmax(axis=0)
+    s = 2.0 * np.sqrt(np.maximum(np.take_along_axis(largest, k[None], 0)[0], 1e-300))
+    candidates = np.stack(  # (w, x, y, z) by the largest component, each divided by s
+        [
+            np.stack([s * s / 4, a[0], a[1], a[2]]),
+            np.stack([a[0], s * s / 4, b[0], b[1]]),
+            np.stack([a[1], b[0], s * s / 4, b[2]]),
+            np.stack([a[2], b[1], b[2], s * s / 4]),
+        ]
+    )
+    wxyz = np.take_along_axis(candidates, k[None, None], 0)[0] / s
+    wxyz *= np.where(wxyz[0] < 0, -1.0, 1.0)
+    return np.moveaxis(wxyz[[1, 2, 3, 0]], 0, -1)
 
 
 def _visual_type() -> Any:

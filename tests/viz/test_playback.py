@@ -32,6 +32,7 @@ from pedexo.viz.playback import (
     LoopbackViewer,
     animate,
     export_html_trajectory,
+    js_quaternions,
     play_trajectory,
 )
 
@@ -383,6 +384,24 @@ def test_offline_page_is_the_servers_page(real_urdf):
     with LoopbackViewer() as viewer:
         served = scene(viewer.visualizer)
     assert page == served and len(page) > len(OfflineWindow().get_scene()) + 10_000
+
+
+def test_quaternions_are_meshcats():
+    """The animation's quaternions, all frames at once (Shepperd's method), against meshcat's
+    own js_quaternion (an eigendecomposition per matrix): random rotations in 3-D, and the
+    planar ones about +y up to ±180° where the trace is smallest."""
+    from meshcat.animation import js_quaternion
+    from scipy.spatial.transform import Rotation
+
+    pitches = Rotation.from_euler("y", [[0.0], [1.0], [-2.5], [np.pi - 1e-9], [-np.pi + 1e-9]])
+    R = np.concatenate([Rotation.random(500, random_state=3).as_matrix(), pitches.as_matrix()])
+    T = np.tile(np.eye(4), (len(R), 1, 1))
+    T[:, :3, :3] = R
+    T[:, :3, 3] = np.random.default_rng(3).normal(size=(len(R), 3))
+    mine = js_quaternions(T.reshape(101, 5, 4, 4)).reshape(-1, 4)
+    theirs = np.array([js_quaternion(x) for x in T])
+    assert np.all(mine[:, 3] >= 0.0) and mine.shape == theirs.shape
+    assert np.abs(mine - theirs).max() < 1e-12
 
 
 def test_the_same_scene_gives_the_same_page(tmp_path, real_urdf):
