@@ -377,7 +377,8 @@ def simulate_mujoco(
     compliant landing has no instantaneous impulse: ``impact_impulses`` is the
     landing foot's force integrated over the step's first 20 ms, ``impact_flags`` say whether
     it pushed (normal), stayed in the cone (friction) and the trailing foot left the ground
-    within those 20 ms; the free foot acceleration is not defined (NaN).
+    within those 20 ms (and stayed off for 5 ms: a stiff sole's contact flickers); the free
+    foot acceleration is not defined (NaN).
     ``stats["trailing_contact_times"]`` [s]: how long the trailing foot stayed on the ground
     from the start and after each touchdown until it left for at least 5 ms (the double
     support; a stiff sole's contact flickers; None if it never left before the next

@@ -23,7 +23,16 @@ from .controllers import Controller
 from .options import SimOptions
 from .result import RunRecord
 
-__all__ = ["FLIGHT_TIME", "LANDING_WINDOW", "SLIP_SPEED", "SLIP_TIME", "TIMESTEP", "run_ticks"]
+__all__ = [
+    "FLIGHT_TIME",
+    "LANDING_WINDOW",
+    "SLIP_SPEED",
+    "SLIP_TIME",
+    "TIMESTEP",
+    "close_landing",
+    "debounce_liftoff",
+    "run_ticks",
+]
 
 TIMESTEP = 1e-4
 """MuJoCo's physics step [s]."""
@@ -196,6 +205,7 @@ def run_ticks(
             break
     if landing is not None:
         close_landing(rec, landing, mu)
+    debounce_liftoff(rec.impacts, trailing_times)
     if rec.t[-1] < float(d.time):
         sample(float(d.time), u)
     close_row()
@@ -210,8 +220,21 @@ def run_ticks(
     return rec
 
 
+def debounce_liftoff(impacts: list[dict[str, Any]], trailing_times: list[float | None]) -> None:
+    """Each landing's ``liftoff_ok`` from the debounced record of the trailing foot: it holds
+    when the foot left the ground for good (off for at least :data:`FLIGHT_TIME`) within
+    :data:`LANDING_WINDOW` of the touchdown, not when a stiff sole's contact flickered off for
+    a physics step or two. ``trailing_times[k + 1]`` belongs to impact k (``[0]`` to the
+    start; None: the foot stayed down until the next touchdown). A landing whose run ended
+    before its foot's lift-off was decided keeps what the window saw."""
+    for impact, down in zip(impacts, trailing_times[1:]):
+        impact["liftoff_ok"] = down is not None and down <= LANDING_WINDOW
+        impact["valid"] = impact["normal_ok"] and impact["friction_ok"] and impact["liftoff_ok"]
+
+
 def close_landing(rec: RunRecord, landing: dict[str, Any], mu: float) -> None:
-    """The landing's impulse and flags, on its impact record (the last one)."""
+    """The landing's impulse and flags, on its impact record (the last one); the lift-off
+    flag is the window's raw contact test, until :func:`debounce_liftoff` decides it."""
     impact = rec.impacts[-1]
     impulse = landing["impulse"]
     impact["impulse"] = impulse

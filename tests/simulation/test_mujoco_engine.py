@@ -15,6 +15,7 @@ import pytest
 
 import pedexo
 from pedexo.simulation.mujoco_engine import ContactParameters, MujocoWalker
+from pedexo.simulation.mujoco_loop import debounce_liftoff
 
 from ..conftest import default_gait
 
@@ -110,3 +111,22 @@ def test_the_paper_pd_law_alone_does_not_walk_in_mujoco():
     gait = default_gait(8)
     sim = pedexo.simulate(gait.model, gait, pedexo.PhasePD(gait), duration=3.0, engine="mujoco")
     assert not sim.completed
+
+
+def test_landing_liftoff_flag_ignores_a_flickering_contact():
+    """A landing's lift-off flag follows the debounced trailing-foot record, not the raw
+    contact test: a foot seen off for a physics step while it stays down (a stiff sole's
+    flicker, here the double support of 60 ms) has not lifted off; one that left for good
+    4 ms after the touchdown has, one that left after 30 ms has not, and a foot still down
+    at the next touchdown (None) has not."""
+
+    def landing():  # what close_landing left: a valid impulse, the raw window saw it off
+        return {"normal_ok": True, "friction_ok": True, "liftoff_ok": True, "valid": True}
+
+    impacts = [landing() for _ in range(4)]
+    debounce_liftoff(impacts, [0.0002, 0.06, 0.004, 0.03, None])
+    assert [i["liftoff_ok"] for i in impacts] == [False, True, False, False]
+    assert [i["valid"] for i in impacts] == [False, True, False, False]
+    cut_off = [landing()]  # the run ended before its foot was decided
+    debounce_liftoff(cut_off, [0.0002])
+    assert cut_off[0]["liftoff_ok"]
