@@ -162,7 +162,7 @@ def _add_foot_arguments(p: argparse.ArgumentParser, device: bool = False) -> Non
         "--rocker-radius",
         type=float,
         metavar="R",
-        help="rocker foot radius [m] (default 0.20 x height; only with --foot rocker)",
+        help="rocker foot radius [m] (default 0.18 x height; only with --foot rocker)",
     )
     p.add_argument(
         "--rocker-offset",

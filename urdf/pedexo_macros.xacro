@@ -255,9 +255,9 @@
           <origin xyz="0 0 0" rpy="${pi / 2} 0 0"/>
           <geometry><cylinder radius="${rocker_radius}" length="${cfg['rocker']['width_fraction'] * height}"/></geometry>
         </collision>
-        <visual>  <!-- the sole's arc, heel to toe: a thin slice of the cylinder's rim -->
-          <origin xyz="0 0 ${-rocker_radius + 0.005}" rpy="0 0 0"/>
-          <geometry><box size="${foot_length} ${cfg['rocker']['width_fraction'] * height} 0.01"/></geometry>
+        <visual name="${side}_sole">  <!-- the sole, heel to toe (child.yaml): where the arc may touch -->
+          <origin xyz="${0.5 * (cfg['rocker']['toe_fraction'] - cfg['rocker']['heel_fraction']) * foot_length - rocker_offset} 0 ${-rocker_radius + 0.005}" rpy="0 0 0"/>
+          <geometry><box size="${(cfg['rocker']['toe_fraction'] + cfg['rocker']['heel_fraction']) * foot_length} ${cfg['rocker']['width_fraction'] * height} 0.01"/></geometry>
           <material name="aluminium"><color rgba="${colors['aluminium']}"/></material>
         </visual>
       </xacro:if>

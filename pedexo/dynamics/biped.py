@@ -36,7 +36,7 @@ from ..conventions import (
 )
 from ..errors import InvalidInputError
 from ..fitting import Child, FrameFit, build_urdf
-from .rocker import contact_point_jacobian, foot_radius, inelastic_impact
+from .rocker import contact_point_jacobian, foot_radius, inelastic_impact, sole_pitch_range
 from .rooted import StanceRootedModel
 from .sagittal import sagittal_model
 
@@ -143,6 +143,8 @@ class BipedModel:
         self._Jphi_template = np.vstack([np.zeros((2, 5)), np.eye(5)])
         self.foot_radius = foot_radius(urdf)
         """R [m] of the rocker feet (0: point feet), see :func:`foot_radius`."""
+        self.sole_pitch_range = sole_pitch_range(urdf, self.foot_radius)
+        """Shank pitch range [rad] that keeps a rocker's contact on its sole (heel to toe)."""
         self.stance_pitch_gradient, self.swing_pitch_gradient = self._pitch_gradients()
         """∂φ/∂q (5,) of each shank's absolute pitch (constant on a planar chain)."""
         self.rooted = None if self.foot_radius else StanceRootedModel(model, stance_leg)

@@ -7,18 +7,30 @@ absolute pitch φ (about +y) grows by φ, wherever C sits on the shank (the defa
 is in front of the shank axis: the children's roll-over shape, ``urdf/config/child.yaml``).
 With R = 0 it is the paper's point foot.
 
+The arc touches the ground only where the foot has a sole, heel to toe (the foot link's visual
+box ``<side>_sole``, ``urdf/config/child.yaml``): on flat ground P lies R sin φ in front of C
+along the foot, so the contact stays on the sole while φ is in :func:`sole_pitch_range`. Past
+the toe a real foot would pivot about its toe (the heel rises), behind the heel about the heel.
+
 This module holds the geometry shared by :class:`~pedexo.dynamics.BipedModel` and
-:class:`~pedexo.dynamics.PinnedDynamics`: the radius of a URDF, the Jacobian of P, and the
-inelastic impact (12) of a rolling contact.
+:class:`~pedexo.dynamics.PinnedDynamics`: the radius and the sole of a URDF, the Jacobian of P,
+and the inelastic impact (12) of a rolling contact.
 """
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
 
-__all__ = ["contact_point_jacobian", "foot_radius", "inelastic_impact"]
+__all__ = [
+    "contact_point_jacobian",
+    "foot_radius",
+    "inelastic_impact",
+    "sole_extent",
+    "sole_pitch_range",
+]
 
 
 def foot_radius(urdf: str | None) -> float:
@@ -32,6 +44,36 @@ def foot_radius(urdf: str | None) -> float:
             for cylinder in link.iter("cylinder"):
                 return float(cylinder.get("radius", "0"))
     return 0.0
+
+
+def sole_extent(urdf: str | None) -> tuple[float, float] | None:
+    """(x_heel, x_toe) [m]: the sole of a pedexo URDF's rocker foot along the foot, from the
+    arc's centre (the ``left_foot`` link's visual box ``left_sole``); None without one (point
+    feet, or a URDF made before the sole was in it)."""
+    if not urdf:
+        return None
+    root = ET.fromstring(urdf.encode() if urdf.lstrip().startswith("<?xml") else urdf)
+    for link in root.findall("link"):
+        if link.get("name") != "left_foot":
+            continue
+        for visual in link.findall("visual"):
+            box, origin = visual.find("geometry/box"), visual.find("origin")
+            if visual.get("name") == "left_sole" and box is not None:
+                x = float(origin.get("xyz", "0 0 0").split()[0]) if origin is not None else 0.0
+                half = 0.5 * float(box.get("size", "0 0 0").split()[0])
+                return x - half, x + half
+    return None
+
+
+def sole_pitch_range(urdf: str | None, radius: float) -> tuple[float, float]:
+    """The foot's pitch φ [rad] for which the rolling contact lies on the sole: P sits
+    R sin φ in front of the arc's centre along the foot, so φ ∈ [asin(x_heel / R),
+    asin(x_toe / R)] (:func:`sole_extent`); (−∞, ∞) for point feet or without a sole."""
+    extent = sole_extent(urdf) if radius > 0 else None
+    if extent is None:
+        return -math.inf, math.inf
+    heel, toe = (max(-1.0, min(1.0, x / radius)) for x in extent)
+    return math.asin(heel), math.asin(toe)
 
 
 def contact_point_jacobian(

@@ -131,7 +131,7 @@ def build_urdf(
             inertia, which gives the actuator's reflected inertia).
         ros2_control: add a ``<ros2_control>`` system for the four actuated joints.
         foot: ``"point"`` (the paper's point feet) or ``"rocker"`` (circular-arc feet of
-            radius ``rocker_radius`` [m], default 0.20 × height, whose centre is
+            radius ``rocker_radius`` [m], default 0.18 × height, whose centre is
             ``rocker_offset`` [m] in front of the shank axis, default 0.1 foot lengths: the
             children's roll-over shape, ``urdf/config/child.yaml``).
 

@@ -46,6 +46,7 @@ from ..fitting import Child, FrameFit
 from .collocation import collocation
 from .gait import Gait
 from .options import GaitOptions
+from .parametric import sole_bounds
 from .problem import GaitProblem
 from .reference import ReferenceGait, reference_gait
 from .solver import Progress, Report, active_constraints, ipopt_options, run, violations
@@ -58,7 +59,8 @@ def _path_function(sym: BipedCasadi, mu: float, weight: float, liftoff: bool) ->
     """SX function of one point's variables (19, + 7 with ``liftoff``): dynamics residual (5),
     normal force [body weights], friction-cone margins (2), phase rate dθ/dt, swing-foot height,
     and with ``liftoff`` the stance foot's free vertical acceleration a_z,free and the 7
-    residuals of ``M_e d + J_fᵀ F = 0``.
+    residuals of ``M_e d + J_fᵀ F = 0``; with rocker feet last the stance shank's pitch
+    (``sole_contact``: the contact point on the sole).
 
     a_free is written with an auxiliary variable d = q̈_e,free − q̈_e,pinned (7) per point:
     subtracting the pinned dynamics (M_e q̈_e + h_e = B_e u + J_fᵀ F, whose foot acceleration is
@@ -82,6 +84,8 @@ def _path_function(sym: BipedCasadi, mu: float, weight: float, liftoff: bool) ->
         J = sym.stance_foot_jacobian(q)
         rows.append(ca.mtimes(J[1, :], d))
         rows.append(ca.mtimes(sym.extended_mass_matrix(q), d) + ca.mtimes(J.T, F))
+    if sym.biped.foot_radius:  # rocker feet: the stance shank's pitch, for the sole's range
+        rows.append(ca.mtimes(ca.DM(sym.biped.stance_pitch_gradient).T, q))
     return ca.Function("path", [z], [ca.vertcat(*rows)])
 
 
@@ -169,6 +173,10 @@ class Transcription:
             labels += ["liftoff", *(f"free_dynamics[{i}]" for i in range(7))]
             extra_low = [-inf] + [0.0] * 7
             extra_high = [-float(cast(float, options.min_liftoff_margin))] + [0.0] * 7
+        if biped.foot_radius:
+            labels.append("sole_contact")
+            low_pitch, high_pitch = sole_bounds(biped, options)
+            extra_low, extra_high = [*extra_low, low_pitch], [*extra_high, high_pitch]
         self._g.append(ca.vec(values))
         for j, floor in zip(points, floors):
             self._lbg += [*low, floor, *extra_low]

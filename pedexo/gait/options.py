@@ -95,6 +95,10 @@ class GaitOptions:
         min_normal_force: lower bound of the stance-foot normal force [N].
         min_phase_rate: lower bound of dθ/dt [m/s] (θ strictly increasing).
         min_liftoff_velocity: trailing-foot vertical velocity after impact ≥ this [m/s].
+        sole_contact: rocker feet only: the contact point stays on the sole, heel to toe, at
+            every collocation point (the stance shank's pitch within
+            :attr:`~pedexo.BipedModel.sole_pitch_range`); past the toe a real foot would pivot
+            about it. No effect on point feet.
         torso_pitch: bounds of the torso pitch [rad].
         max_velocity: bound of every joint rate [rad/s].
         linear_controls: Hermite–Simpson only: midpoint torque = mean of its knots (removes
@@ -125,6 +129,7 @@ class GaitOptions:
     min_normal_force: float = 0.0
     min_phase_rate: float = 0.05
     min_liftoff_velocity: float = 0.0
+    sole_contact: bool = True
     torso_pitch: tuple[float, float] = (-0.35, 0.35)
     max_velocity: float = 15.0
     linear_controls: bool = True
@@ -141,7 +146,7 @@ class GaitOptions:
             raise InvalidInputError("method", self.method, f"one of {METHODS}")
         if self.mesh not in ("cosine", "uniform"):
             raise InvalidInputError("mesh", self.mesh, "'cosine' or 'uniform'")
-        for name in ("bound_step_period", "linear_controls", "verbose"):
+        for name in ("bound_step_period", "linear_controls", "verbose", "sole_contact"):
             _check_bool(name, getattr(self, name))
         _check_integer("degree", self.degree, 1, 9)
         _check_integer("nodes", self.nodes, 4, 400)

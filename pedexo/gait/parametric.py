@@ -42,7 +42,7 @@ from .options import GaitOptions
 from .reference import ReferenceGait
 from .solver import Progress, ipopt_options
 
-__all__ = ["Bounds", "ParametricTranscription"]
+__all__ = ["Bounds", "ParametricTranscription", "sole_bounds"]
 
 _PATH_LABELS = (
     *(f"dynamics[{i}]" for i in range(5)),
@@ -65,10 +65,17 @@ class Bounds:
     ubg: np.ndarray
 
 
+def sole_bounds(biped: BipedModel, options: GaitOptions) -> tuple[float, float]:
+    """Bounds [rad] of the ``sole_contact`` rows (the stance shank's pitch) of rocker feet:
+    :attr:`~pedexo.BipedModel.sole_pitch_range` with ``options.sole_contact``, else none."""
+    return biped.sole_pitch_range if options.sole_contact else (-np.inf, np.inf)
+
+
 def _path_function(sym: BipedCasadi, mu: float, liftoff: bool) -> ca.Function:
     """(z, p) → the rows of one point (see ``optimization._path_function``, the same rows):
     dynamics residual (5), normal force [body weights], friction-cone margins (2), phase rate,
-    swing-foot height, and with ``liftoff`` a_z,free and the 7 rows of M_e d + J_fᵀ F = 0."""
+    swing-foot height, with ``liftoff`` a_z,free and the 7 rows of M_e d + J_fᵀ F = 0, and with
+    rocker feet the stance shank's pitch (``sole_contact``)."""
     p = sym.parameters
     z = ca.SX.sym("z", 19 + (7 if liftoff else 0))
     q, dq, ddq, u = z[0:5], z[5:10], z[10:15], z[15:19]
@@ -87,6 +94,8 @@ def _path_function(sym: BipedCasadi, mu: float, liftoff: bool) -> ca.Function:
         J = sym.stance_foot_jacobian(q, p)
         rows.append(ca.mtimes(J[1, :], d))
         rows.append(ca.mtimes(sym.extended_mass_matrix(q, p), d) + ca.mtimes(J.T, F))
+    if sym.biped.foot_radius:  # rocker feet: the stance shank's pitch, for the sole's range
+        rows.append(ca.mtimes(ca.DM(sym.biped.stance_pitch_gradient).T, q))
     return ca.Function("path", [z, p], [ca.vertcat(*rows)], ["z", "p"], ["rows"])
 
 
@@ -211,7 +220,9 @@ class ParametricTranscription:
         self._path_sx = path
         self.progress = Progress(nx, self.ng)
         self.solver = self._assemble()
+        self.sole = bool(sym.biped.foot_radius)
         labels = list(_PATH_LABELS) + (list(_LIFTOFF_LABELS) if liftoff else [])
+        labels += ["sole_contact"] if self.sole else []
         self.names: list[str] = [f"{label}@{j}" for j in range(P) for label in labels]
         self.names += defect_names + self._boundary_names
 
@@ -380,6 +391,9 @@ class ParametricTranscription:
         if self.liftoff:
             margin = float(cast(float, options.min_liftoff_margin))
             extra_low, extra_high = [-inf] + [0.0] * 7, [-margin] + [0.0] * 7
+        if self.sole:
+            low_pitch, high_pitch = sole_bounds(model, options)
+            extra_low, extra_high = [*extra_low, low_pitch], [*extra_high, high_pitch]
         lbg: list[float] = []
         ubg: list[float] = []
         for j, t in enumerate(self.tau):

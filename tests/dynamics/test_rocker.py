@@ -30,11 +30,11 @@ def states(n: int = 6, seed: int = 3):
 
 
 def test_radius_and_offset_from_the_urdf():
-    """The default arc: radius 0.20 H (roll-over shapes: children's 22 %, adults' 20 % of the
-    height), its centre 0.1 foot lengths (Winter: 0.152 H) in front of the shank axis."""
+    """The default arc: radius 0.18 H (roll-over shapes: children's 22 %, adults' 20 % (SD 7 %)
+    of the height), its centre 0.1 foot lengths (Winter: 0.152 H) in front of the shank axis."""
     child = pedexo.Child.from_age(8)
     biped, _, _ = rocker(8)
-    assert biped.foot_radius == pytest.approx(0.20 * child.height, rel=1e-9)
+    assert biped.foot_radius == pytest.approx(0.18 * child.height, rel=1e-9)
     foot = biped.model.frames[biped.model.getFrameId("left_foot")].placement.translation
     assert foot[0] == pytest.approx(0.1 * 0.152 * child.height, rel=1e-9)
     assert foot_radius(pedexo.build_urdf(child)) == 0.0

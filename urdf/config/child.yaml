@@ -77,28 +77,41 @@ foot:
 # effective rocker the ankle-foot system conforms to from heel contact to opposite heel contact
 # (the centre of pressure in shank coordinates; Hansen, Childress & Knox, Clin. Biomech.
 # 19:407-414, 2004).
-# Radius 0.20 H. Children's ankle-foot roll-over shapes have a radius of about 22 % of stature
+# Radius 0.18 H. Children's ankle-foot roll-over shapes have a radius of about 22 % of stature
 # (Hansen & Meier, "Roll-over shapes of the ankle-foot and knee-ankle-foot systems of able-bodied
 # children", Clin. Biomech. 25(3):248-255, 2010: weighted mean of the medians of 153 children
 # aged 3-17, with no change between age groups); unimpaired adults' 20.0 % (SD 7 %) of body
-# height ("A study of the rollover shape in unimpaired persons", J. Prosthet. Orthot., July 2013).
-# pedexo takes 0.20 H, within both, where its sweep (docs/rocker_geometry.txt) brings the device
-# mode's joint angles closest to Schwartz's (0.22 H: the 8-year-old's stance knee 5.1 deg RMS
-# instead of 4.5). (Earlier pedexo used 0.3 leg lengths = 0.159 H, the radius that minimizes a
-# rolling-foot walker's step-to-step transition work: Adamczyk, Collins & Kuo, J. Exp. Biol.
-# 209:3953-3963, 2006; its stance knee stays 9 deg RMS straighter than Schwartz's.)
+# height, men's 18.5 % ("A study of the rollover shape in unimpaired persons", J. Prosthet.
+# Orthot., July 2013). pedexo takes 0.18 H, within one SD of both, where its sweep
+# (docs/rocker_geometry.txt) meets the device mode's targets at ages 6, 8 and 11 with the contact
+# held on the sole (below): 0.20 H leaves the 8-year-old's stance knee 5.1 deg RMS from
+# Schwartz's, 0.22 H puts every joint on its moment bound. (Before the sole was enforced 0.20 H
+# fitted best: its contact rolled to 0.92 foot lengths in front of the ankle, past the toe.
+# Earlier pedexo used 0.3 leg lengths = 0.159 H, the radius that minimizes a rolling-foot
+# walker's step-to-step transition work: Adamczyk, Collins & Kuo, J. Exp. Biol. 209:3953-3963,
+# 2006; its stance knee stays 9 deg RMS straighter than Schwartz's.)
 # Offset: the arc's centre lies 0.1 foot lengths in front of the shank axis. The centre of
 # pressure runs from the heel, behind the ankle, to the forefoot, well in front of it, so a
 # roll-over shape lies mostly in front of the ankle; the fraction is pedexo's, from the same sweep
 # (0.10-0.15 foot lengths are alike; 0, the arc under the shank axis, keeps the stance knee near
 # straight, and the knee moment then limits the tracking).
-# Foot length 0.152 H and breadth 0.055 H: Winter (2009), Fig. 4.1 (the offset's unit, the arc's
-# heel-to-toe extent for the visual and the contact range check).
+# Foot length 0.152 H and breadth 0.055 H: Winter (2009), Fig. 4.1 (the offset's unit, and the
+# sole's heel-to-toe extent).
+# The sole, heel to toe, about the shank axis (the ankle): the ankle joint centre lies 4.88 cm in
+# front of the posterior heel (the calcaneus frame's origin) in the lower-limb model of Delp et
+# al. (IEEE Trans. Biomed. Eng. 37(8):757-767, 1990; OpenSim's gait2392: the subtalar joint at
+# (-0.04877, -0.04195, 0.00792) m in the talus frame, for an adult 1.8 m tall), 0.18 of Winter's
+# foot length at that height (0.152 x 1.8 m = 27.4 cm); the toe is the rest, 0.82 foot lengths in
+# front. The rocker's contact point must stay on this sole (the optimizer's sole_contact rows and
+# the simulations' off_sole check): past the toe a real foot pivots about the toe (the heel rises),
+# behind the heel about the heel. The sole is the foot link's visual box named <side>_sole.
 rocker:
-  radius_fraction: 0.20       # of the height
+  radius_fraction: 0.18       # of the height
   offset_fraction: 0.10       # of the foot length, forward (+x of the shank)
   foot_length_fraction: 0.152 # of the height
   width_fraction: 0.055       # of the height
+  heel_fraction: 0.18         # of the foot length, behind the shank axis
+  toe_fraction: 0.82          # of the foot length, in front of the shank axis
 
 # Knee to ankle (lateral malleolus, 0.039 H): 0.285 - 0.039 (Winter). Checked against the
 # exoskeleton shank subassembly's minimum length (Table 3).

@@ -1,0 +1,85 @@
+"""The rocker's contact on its sole (pedexo/simulation/sole.py, pedexo/dynamics/rocker.py): the
+sole's range against the foot's world kinematics in Pinocchio, the optimizer's sole_contact rows,
+and the off_sole failure of an over-rolling walk in the rigid simulation and in MuJoCo."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pedexo
+from pedexo.dynamics.rocker import sole_extent
+from pedexo.simulation.sole import SOLE_TOLERANCE, contact_along_sole
+
+
+@functools.cache
+def rocker_model(radius_fraction: float | None = None) -> tuple[pedexo.Child, pedexo.BipedModel]:
+    """The 8-year-old on rocker feet (the default arc, or one of ``radius_fraction`` heights)."""
+    child = pedexo.Child.from_age(8)
+    radius = None if radius_fraction is None else radius_fraction * child.height
+    fit = pedexo.fit_exoskeleton(child)
+    return child, pedexo.BipedModel.from_child(child, fit, foot="rocker", rocker_radius=radius)
+
+
+@functools.cache
+def device_gait(radius_fraction: float | None, sole_contact: bool) -> pedexo.Gait:
+    child, model = rocker_model(radius_fraction)
+    options = pedexo.GaitOptions.device(sole_contact=sole_contact)
+    return pedexo.optimize_gait(model, child, fit=pedexo.fit_exoskeleton(child), options=options)
+
+
+def test_sole_range_is_where_the_arc_touches_the_ground():
+    """At random stance poses the ground contact is the arc's lowest point in the world
+    (Pinocchio's placement of the foot frame, the arc's centre): its place along the foot is
+    contact_along_sole's R sin φ; and at either end of sole_pitch_range the arc's lowest point
+    is the sole's heel or toe (the URDF's visual box), so beyond it the foot would stand on
+    its edge."""
+    _, model = rocker_model()
+    heel, toe = sole_extent(model.urdf)
+    assert heel < 0 < toe and toe - heel == pytest.approx(0.152 * 1.321, rel=0.01)
+    R, frame = model.foot_radius, model.stance_foot_frame
+    rng = np.random.default_rng(5)
+    for q in np.array([0.05, -0.3, 0.2, 0.3, 0.1]) + 0.2 * rng.standard_normal((8, 5)):
+        qe = model.extended(q)
+        data = model.model.createData()
+        pin.framesForwardKinematics(model.model, data, model._to_pin(qe))
+        placement = data.oMf[frame]
+        lowest = placement.rotation.T @ np.array([0.0, 0.0, -R])  # world down, foot axes
+        assert lowest[0] == pytest.approx(contact_along_sole(model, q)[0], abs=1e-12)
+    arc = np.linspace(heel, toe, 401)
+    for pitch, end in zip(model.sole_pitch_range, (heel, toe)):
+        # the arc's points (x, -sqrt(R^2 - x^2)) of the foot, pitched by the shank about +y
+        c, s = np.cos(pitch), np.sin(pitch)
+        z = -s * arc - c * np.sqrt(R**2 - arc**2)
+        assert arc[np.argmin(z)] == pytest.approx(end, abs=1e-3)
+
+
+def test_optimizer_keeps_the_contact_on_the_sole():
+    """An arc of 0.20 H rolls past the toe unless sole_contact holds it: with the rows the
+    gait's contact stays on the sole at every sample; without them it runs beyond the toe."""
+    _, model = rocker_model(0.20)
+    heel, toe = sole_extent(model.urdf)
+    held = contact_along_sole(model, device_gait(0.20, True).q)
+    free = contact_along_sole(model, device_gait(0.20, False).q)
+    assert held.min() >= heel - 1e-6 and held.max() <= toe + 1e-6
+    assert free.max() > toe + 0.015  # 1.9 cm past the toe
+
+
+@pytest.mark.parametrize("engine", ["pedexo", "mujoco"])
+def test_walk_past_the_toe_fails_in_both_engines(engine):
+    """The gait that rolls past the toe is a failed walk (off_sole), in the rigid model and in
+    MuJoCo alike, at the sample where its contact leaves the sole; the gait that keeps it on
+    the sole walks."""
+    _, model = rocker_model(0.20)
+    _, toe = sole_extent(model.urdf)
+    over = pedexo.simulate(model, device_gait(0.20, False), duration=2.0, engine=engine)
+    assert over.outcome == "off_sole" and "past the toe" in over.failure_detail
+    along = contact_along_sole(model, over.q)
+    assert along[-1] > toe + SOLE_TOLERANCE and np.all(along[:-1] <= toe + SOLE_TOLERANCE)
+    assert over.t[-1] == pytest.approx(over.failure_time) and over.failure_time < 0.6
+    held = pedexo.simulate(model, device_gait(0.20, True), duration=2.0, engine=engine)
+    assert held.completed, held.failure_detail
+    assert len(held.step_periods) >= 3
