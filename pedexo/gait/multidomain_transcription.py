@@ -17,6 +17,7 @@ from ..dynamics.double_support import DoubleSupportCasadi
 from .budget import MotorBudget
 from .collocation import Radau, knots, lagrange_weights
 from .options import GaitOptions
+from .parametric import sole_bounds
 from .reference import ReferenceGait
 
 __all__ = ["NZ_DS", "NZ_SS", "DoubleSupportOptions", "MultiDomainTranscription", "domain_reference"]
@@ -185,6 +186,14 @@ class MultiDomainTranscription:
                 add(expr, 0, 0, "ds_" + name)
         add(Zd[20, -1] / weight, 0, 0, "liftoff_normal_force")
         self._unloading_rows(ds, qd, dqd, ud, mu, weight, add)
+        if biped.foot_radius:  # rocker feet: both contacts on their soles, then the stance one
+            low_pitch, high_pitch = sole_bounds(biped, o)
+            k_lead, k_trail = (
+                ca.DM(k).T for k in (biped.stance_pitch_gradient, biped.swing_pitch_gradient)
+            )
+            add(ca.mtimes(k_lead, qd), low_pitch, high_pitch, "ds_sole_contact_leading")
+            add(ca.mtimes(k_trail, qd), low_pitch, high_pitch, "ds_sole_contact_trailing")
+            add(ca.mtimes(k_lead, Zs[0:5, :]), low_pitch, high_pitch, "ss_sole_contact")
 
         # -- single support ------------------------------------------------------------
         qs, dqs, ddqs, us = Zs[0:5, :], Zs[5:10, :], Zs[10:15, :], Zs[15:19, :]

@@ -46,7 +46,9 @@ def test_the_moment_bound_moves_the_optimum_within_the_target():
     the 11-year-old's optimum loads the stance hip to about 1.85× its normative peak; with
     ``max_moment_ratio`` 1.45 every joint is within the 1.5× target (Schwartz's moments scaled
     to the child's mass, computed from the gait), at a lower objective: the bound leads IPOPT
-    to a better local optimum, it does not cost tracking."""
+    to a better local optimum, it does not cost tracking. (That rocker predates the sole: its
+    arc under the shank axis touches down behind the heel, and with the contact held on the
+    sole IPOPT does not converge at offset 0, docs/rocker_geometry.txt; sole_contact off.)"""
     child = pedexo.Child.from_age(11)
     fit = pedexo.fit_exoskeleton(child)
     model = pedexo.BipedModel.from_child(
@@ -57,7 +59,9 @@ def test_the_moment_bound_moves_the_optimum_within_the_target():
             model,
             child,
             fit=fit,
-            options=GaitOptions.device(max_moment_ratio=ratio, torque_reference_mass=None),
+            options=GaitOptions.device(
+                max_moment_ratio=ratio, torque_reference_mass=None, sole_contact=False
+            ),
         )
         for ratio in (1.45, None)
     }
