@@ -50,6 +50,8 @@ def files(tmp_path_factory):
     huge_q[3][1] = 1e300
     write_json("q_huge.json", {**good, "q": huge_q})
     write_json("child_height.json", {**good, "child": {**good["child"], "height": "x"}})
+    write_json("options_friction.json", {**good, "options": {**good["options"], "friction": -3}})
+    write_json("options_word.json", {**good, "options": {**good["options"], "nodes": "many"}})
     write_json("urdf_text.json", {**good, "urdf": "not a robot"})
     write_json("urdf_number.json", {**good, "urdf": 42})
     write_json("child_list.json", {**good, "child": [1, 2]})
@@ -249,6 +251,8 @@ GAIT_FILES = [
     "pickle.pkl",
     "q_huge.json",
     "child_height.json",
+    "options_friction.json",
+    "options_word.json",
 ]
 CASES += [("simulate gait", ["simulate", g]) for g in GAIT_FILES]
 CASES += [
@@ -440,6 +444,8 @@ def test_simulate_plots_are_a_complete_set_or_none(files, tmp_path, monkeypatch)
     [
         (["simulate", "q_huge.json"], ["q_huge.json: q[3][1]:", "1e+300"]),
         (["normative", "child_height.json"], ["child_height.json: child.height:", "a number"]),
+        (["simulate", "options_friction.json"], ["options:", "friction = -3", "(0, 2]"]),
+        (["export", "options_word.json", "-o", "w.csv"], ["options:", "nodes = 'many'"]),
         (["export", "sim_q_huge.npz", "-o", "w.csv"], ["sim_q_huge.npz: q[3][1]:"]),
     ],
 )

@@ -4,6 +4,10 @@ under a root of three 1-DoF joints (x, z, pitch about +y), the extended model (1
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
+
 import pinocchio as pin
 
 from ..conventions import ROOT_JOINTS
@@ -18,7 +22,7 @@ def sagittal_model(urdf: str) -> pin.Model:
     fixed-base tree appended, not one ``JointModelComposite``: Pinocchio 4.1.0 computes the
     Coriolis matrix and the RNEA/ABA/impulse derivatives of a composite joint wrongly.
     """
-    fixed = pin.buildModelFromXML(urdf)
+    fixed = _parse(urdf)
     base = pin.Model()
     joint = 0
     for name, joint_model in zip(
@@ -29,3 +33,32 @@ def sagittal_model(urdf: str) -> pin.Model:
     model = pin.appendModel(base, fixed, frame, pin.SE3.Identity())
     model.name = fixed.name
     return model
+
+
+def _parse(urdf: str) -> pin.Model:
+    """Pinocchio's model of the URDF text. urdfdom (C++) writes its reasons for refusing a URDF
+    to the process's stderr and Pinocchio's error says only that the URDF is invalid; here
+    those lines go into the error instead (one line for the user), and the lines of a URDF
+    that parses (warnings) still go to stderr."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            model, error = pin.buildModelFromXML(urdf), None
+        except (RuntimeError, ValueError) as exc:
+            model, error = None, exc
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        sink.seek(0)
+        said = sink.read().decode("utf-8", "replace")
+    if error is None:
+        sys.stderr.write(said)
+        return model
+    reasons = [
+        line.strip().removeprefix("Error:").strip()
+        for line in said.splitlines()
+        if line.strip() and not line.strip().startswith("at line")
+    ]
+    raise type(error)(" ".join([str(error).strip(), *(f"{r}." for r in reasons)])) from None

@@ -34,6 +34,7 @@ from .._loading import (
 from ..conventions import COORDINATES, DEFAULT_GROUND_FRICTION, UNITS
 from ..dynamics import BipedModel
 from ..errors import PedexoError
+from .options import GaitOptions
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "Gait"]
 
@@ -290,6 +291,10 @@ class Gait:
             known = key in _CHILD_NUMBERS and value is not None
             if known and number(value, f"child.{key}", source) <= 0:
                 raise BadFileError(source, f"child.{key}", "a positive number")
+        try:  # an older file's (or an edited file's) options are checked as new ones are
+            GaitOptions.from_dict(dicts["options"]).validated()
+        except (PedexoError, TypeError, ValueError) as error:
+            raise BadFileError(source, "options", f"valid gait options ({error})") from None
         version = data.get("pedexo_version", "")
         gait = cls(
             **arrays,
