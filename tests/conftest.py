@@ -70,12 +70,9 @@ def device_gait(age: float = 8):
 @functools.cache
 def two_domain_gait(age: float = 8):
     """The two-domain gait (double support after the heel strike) of rocker feet under the
-    device-mode options, with its model (built once per session): the rocker of 0.20 H that
-    ``docs/double_support_results.txt`` studies, its contacts not held on the sole
-    (``sole_contact=False``; held there, on the default 0.18 H arc the closed loop's trailing
-    foot slips at lift-off). The tests that use it check the two-domain closed loop's
-    mechanics on the rigid arcs (the step it reproduces, the work-energy law, the heel
-    strike's modes), not a valid walk."""
+    device-mode options, with its model (built once per session): on the rocker of 0.20 H
+    that ``docs/double_support_results.txt`` studies (on the default 0.18 H arc the closed
+    loop's trailing foot slips at lift-off), both contacts held on their soles."""
     from pedexo.dynamics.biped import BipedModel
     from pedexo.gait import GaitOptions
     from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
@@ -83,7 +80,7 @@ def two_domain_gait(age: float = 8):
     child = pedexo.Child.from_age(age)
     fit = pedexo.fit_exoskeleton(child)
     model = BipedModel.from_child(child, fit, foot="rocker", rocker_radius=0.20 * child.height)
-    options = DoubleSupportOptions(gait=GaitOptions.device(sole_contact=False))
+    options = DoubleSupportOptions(gait=GaitOptions.device())
     return model, optimize_multidomain_gait(model, child, fit=fit, options=options)
 
 

@@ -52,6 +52,7 @@ from ..gait import Gait
 from .controllers import Controller, default_controller
 from .options import SimOptions, as_sim_options
 from .result import RunRecord, Simulation, build_simulation
+from .sole import check_sole
 
 __all__ = ["TwoDomainLoop", "simulate_double_support"]
 
@@ -329,8 +330,9 @@ def simulate_double_support(
     loop = TwoDomainLoop(model, controller, opts)
     x0 = np.concatenate([gait.q[0], gait.dq[0]])
     record, extra = _run(loop, x0, _DS if double_support else _SS)
+    check_sole(record, model, trailing=extra["trailing_force"][:, 1] > 0)
     sim = build_simulation(record, model, gait, controller, opts)
-    sim.trailing_force = extra.pop("trailing_force")
+    sim.trailing_force = extra.pop("trailing_force")[: len(sim.t)]
     sim.stats = {**sim.stats, "double_support": extra}
     return sim
 

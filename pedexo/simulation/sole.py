@@ -6,8 +6,9 @@ toe (the URDF's visual box ``<side>_sole``, ``urdf/config/child.yaml``). Past th
 foot pivots about its toe (the heel rises), behind the heel about the heel; the rigid model
 and MuJoCo's cylinder would roll on as if the arc went on. So every engine's walk is checked
 on its recorded states (:func:`check_sole`, from
-:func:`~pedexo.simulation.result.build_simulation`): the first sample whose stance contact is
-more than :data:`SOLE_TOLERANCE` off the sole ends the walk with the outcome ``off_sole``.
+:func:`~pedexo.simulation.result.build_simulation`; the two-domain loop adds its trailing
+foot's contact in double support): the first sample whose contact is more than
+:data:`SOLE_TOLERANCE` off the sole ends the walk with the outcome ``off_sole``.
 """
 
 from __future__ import annotations
@@ -37,27 +38,34 @@ def contact_along_sole(model: BipedModel, q: np.ndarray) -> np.ndarray:
     return model.foot_radius * np.sin(pitch)
 
 
-def check_sole(rec: RunRecord, model: BipedModel) -> None:
+def check_sole(rec: RunRecord, model: BipedModel, trailing: np.ndarray | None = None) -> None:
     """End ``rec`` at its first sample whose stance contact lies more than
-    :data:`SOLE_TOLERANCE` off the sole (outcome ``off_sole``; later samples, impacts, pushes
-    and contact episodes dropped). Nothing for point feet, a URDF without a sole, or a run
-    that failed before."""
+    :data:`SOLE_TOLERANCE` off the sole, or whose trailing (swing-leg) contact does where
+    ``trailing`` (N,) marks it on the ground (double support): outcome ``off_sole``, later
+    samples, impacts, pushes and contact episodes dropped. Nothing for point feet or a URDF
+    without a sole."""
     extent = sole_extent(model.urdf) if model.foot_radius else None
     if extent is None or not rec.t:
         return
     heel, toe = extent
-    along = contact_along_sole(model, np.asarray(rec.x, dtype=float)[:, :5])
-    off = (along < heel - SOLE_TOLERANCE) | (along > toe + SOLE_TOLERANCE)
-    if not off.any():
+    q = np.asarray(rec.x, dtype=float)[:, :5]
+    feet = [("stance", contact_along_sole(model, q), np.ones(len(q), dtype=bool))]
+    if trailing is not None:
+        along = model.foot_radius * np.sin(q @ model.swing_pitch_gradient)
+        feet.append(("trailing", along, np.asarray(trailing, dtype=bool)))
+    first = len(q)
+    for name, along, down in feet:
+        off = down & ((along < heel - SOLE_TOLERANCE) | (along > toe + SOLE_TOLERANCE))
+        if off.any() and int(np.argmax(off)) < first:
+            first, foot, x = int(np.argmax(off)), name, float(along[np.argmax(off)])
+    if first == len(q):
         return
-    k = int(np.argmax(off))
+    k = first
     t = float(rec.t[k])
-    if along[k] > toe:
-        where = f"{100 * (along[k] - toe):.1f} cm past the toe"
-    else:
-        where = f"{100 * (heel - along[k]):.1f} cm behind the heel"
+    where = f"{100 * (x - toe):.1f} cm past the toe" if x > toe else None
+    where = where or f"{100 * (heel - x):.1f} cm behind the heel"
     rec.outcome, rec.failure_time = "off_sole", t
-    rec.detail = f"the stance foot's contact {where} (the foot would pivot about it)"
+    rec.detail = f"the {foot} foot's contact {where} (the foot would pivot about it)"
     for name in ("t", "x", "u", "force", "free_acceleration", "step"):
         setattr(rec, name, getattr(rec, name)[: k + 1])
     rec.impacts = [i for i in rec.impacts if i["time"] < t]

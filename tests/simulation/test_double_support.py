@@ -40,11 +40,12 @@ def test_closed_loop_step_reproduces_the_optimized_step():
     _model, gait, sim = one_step()
     assert sim.outcome == "completed", sim.failure_detail
     ds = sim.stats["double_support"]
-    assert ds["durations"][0] == pytest.approx(gait.T_ds, abs=5e-4)
+    assert ds["durations"][0] == pytest.approx(gait.T_ds, abs=1.5e-3)
     assert sim.step_periods[0] == pytest.approx(gait.step_period, abs=2e-3)
     x_end = np.concatenate([gait.gait.q[-1], gait.gait.dq[-1]])
-    # (the double support's contact forces converge slowest in the index-3 collocation: its
-    # lift-off comes 0.1-0.2 ms early, and the swing knee ends 0.6° and 0.46 rad/s off)
+    # (the double support's contact forces converge slowest in the index-3 collocation: with
+    # the trailing contact held at its toe the lift-off comes 1.0 ms late, 0.1-0.2 ms early
+    # without the sole, and the swing knee ends 0.6° and 0.46 rad/s off)
     x_sim = sim.pre_impact_states[0]
     assert np.max(np.abs(x_sim[:5] - x_end[:5])) < 2e-2
     assert np.max(np.abs(x_sim[5:] - x_end[5:])) < 0.06 * np.max(np.abs(x_end[5:]))

@@ -12,6 +12,8 @@ import pytest
 
 import pedexo
 from pedexo.dynamics.rocker import sole_extent
+from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
+from pedexo.simulation.double_support import simulate_double_support
 from pedexo.simulation.sole import SOLE_TOLERANCE, contact_along_sole
 
 
@@ -83,3 +85,18 @@ def test_walk_past_the_toe_fails_in_both_engines(engine):
     held = pedexo.simulate(model, device_gait(0.20, True), duration=2.0, engine=engine)
     assert held.completed, held.failure_detail
     assert len(held.step_periods) >= 3
+
+
+def test_double_support_checks_the_trailing_foot_too():
+    """Without the sole rows the two-domain gait's trailing rocker rolls past its toe in double
+    support (where a child's heel rises): the two-domain closed loop ends that walk with
+    off_sole on the trailing foot, and its trailing force has one row per kept sample."""
+    child, model = rocker_model()
+    options = DoubleSupportOptions(gait=pedexo.GaitOptions.device(sole_contact=False))
+    gait = optimize_multidomain_gait(
+        model, child, fit=pedexo.fit_exoskeleton(child), options=options
+    ).gait
+    sim = simulate_double_support(model, gait, duration=0.6, max_steps=1)
+    assert sim.outcome == "off_sole" and "trailing foot's contact" in sim.failure_detail
+    assert "past the toe" in sim.failure_detail
+    assert sim.trailing_force.shape == (len(sim.t), 2) and sim.trailing_force[-1, 1] > 0
