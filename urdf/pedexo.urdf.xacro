@@ -16,7 +16,7 @@
   dimensions (else Winter's fractions of the height), hip_width / thigh_length [m] frame
   settings, exo (true: the child in the exoskeleton, false: the child alone), foot (point: the
   paper's point feet; rocker: circular-arc feet of radius rocker_radius [m] whose centre is
-  rocker_offset [m] in front of the shank axis, by default 0.20 H and 0.1 foot lengths,
+  rocker_offset [m] in front of the shank axis, by default 0.18 H and 0.1 foot lengths,
   config/child.yaml, rocker).
 
   Consumers: base (floating: the massless base_link at the hip axis is the root, for a floating

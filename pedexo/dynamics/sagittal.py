@@ -39,9 +39,13 @@ def _parse(urdf: str) -> pin.Model:
     """Pinocchio's model of the URDF text. urdfdom (C++) writes its reasons for refusing a URDF
     to the process's stderr and Pinocchio's error says only that the URDF is invalid; here
     those lines go into the error instead (one line for the user), and the lines of a URDF
-    that parses (warnings) still go to stderr."""
-    sys.stderr.flush()
-    saved = os.dup(2)
+    that parses (warnings) still go to stderr. (fd 2 is the process's: another thread's
+    output in those milliseconds is held back with urdfdom's.)"""
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (AttributeError, OSError):  # no stderr to keep clean (pythonw, 2>&-)
+        return pin.buildModelFromXML(urdf)
     with tempfile.TemporaryFile() as sink:
         os.dup2(sink.fileno(), 2)
         try:

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -330,9 +330,8 @@ def simulate_double_support(
     loop = TwoDomainLoop(model, controller, opts)
     x0 = np.concatenate([gait.q[0], gait.dq[0]])
     record, extra = _run(loop, x0, _DS if double_support else _SS)
-    check_sole(record, model, trailing=extra["trailing_force"][:, 1] > 0)
     sim = build_simulation(record, model, gait, controller, opts)
-    sim.trailing_force = extra.pop("trailing_force")[: len(sim.t)]
+    sim.trailing_force = extra.pop("trailing_force")
     sim.stats = {**sim.stats, "double_support": extra}
     return sim
 
@@ -340,6 +339,7 @@ def simulate_double_support(
 def _run(loop: TwoDomainLoop, x0: np.ndarray, domain: str) -> tuple[RunRecord, dict[str, Any]]:
     walk = _Walk(loop, loop.options.duration, loop.options.max_steps, sample=True)
     walk.run(x0, domain)
+    walk.cut_off_sole()
     return _outputs(loop, walk)
 
 
@@ -353,6 +353,7 @@ class _Walk:
         self.rec = RunRecord()
         self.domains: list[str] = []
         self.durations: list[float] = []
+        self.duration_ends: list[float] = []  # when each double support ended [s]
         self.slips: list[dict[str, float]] = []
         self.n_eval = 0
         self.step = 0
@@ -370,6 +371,21 @@ class _Walk:
 
     def fail(self, t: float, outcome: str, detail: str) -> None:
         self.rec.outcome, self.rec.failure_time, self.rec.detail = outcome, t, detail
+
+    def cut_off_sole(self) -> None:
+        """End the walk at its first sample with a contact off its sole, the trailing foot's
+        in double support included (:func:`~pedexo.simulation.sole.check_sole`), and keep
+        the domains, double-support durations and slips up to it."""
+        rec = self.rec
+        check_sole(rec, self.loop.model, trailing=np.array([d == _DS for d in self.domains]))
+        if len(rec.t) == len(self.domains):
+            return
+        t = cast(float, rec.failure_time)
+        self.domains = self.domains[: len(rec.t)]
+        kept = [k for k, end in enumerate(self.duration_ends) if end <= t]
+        self.durations = [self.durations[k] for k in kept]
+        self.duration_ends = [self.duration_ends[k] for k in kept]
+        self.slips = [slip for slip in self.slips if slip["time"] <= t]
 
     def segment(self, t: float, x: np.ndarray, domain: str):
         """Integrate the domain from (t, x) to its first event or the end: (t, x, event)."""
@@ -432,6 +448,7 @@ class _Walk:
                 self.slips.append({"time": t, "normal_force": force})
             if name == "trailing_liftoff":
                 self.durations.append(t - (ds_start or 0.0))
+                self.duration_ends.append(t)
                 ds_start, domain = None, _SS
                 continue
             if name != "impact":
@@ -468,6 +485,7 @@ class _Walk:
             return None, x_plus
         if domain == _SS:
             self.durations.append(0.0)
+            self.duration_ends.append(t)
         self.emit([t], [x_plus], domain)
         return domain, x_plus
 

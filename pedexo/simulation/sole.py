@@ -68,7 +68,7 @@ def check_sole(rec: RunRecord, model: BipedModel, trailing: np.ndarray | None = 
     rec.detail = f"the {foot} foot's contact {where} (the foot would pivot about it)"
     for name in ("t", "x", "u", "force", "free_acceleration", "step"):
         setattr(rec, name, getattr(rec, name)[: k + 1])
-    rec.impacts = [i for i in rec.impacts if i["time"] < t]
+    rec.impacts = rec.impacts[: int(rec.step[k])]  # a post-impact row keeps its impact
     rec.pushes = [p for p in rec.pushes if p["time"] <= t]
     rec.contact_episodes = [e for e in rec.contact_episodes if e.start <= t]
     for episode in rec.contact_episodes:

@@ -13,7 +13,11 @@ import pytest
 import pedexo
 from pedexo.dynamics.rocker import sole_extent
 from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
+from pedexo.simulation import SimOptions, default_controller
+from pedexo.simulation.closed_loop import ClosedLoop
 from pedexo.simulation.double_support import simulate_double_support
+from pedexo.simulation.hybrid import run_hybrid
+from pedexo.simulation.result import build_simulation
 from pedexo.simulation.sole import SOLE_TOLERANCE, contact_along_sole
 
 
@@ -100,3 +104,25 @@ def test_double_support_checks_the_trailing_foot_too():
     assert sim.outcome == "off_sole" and "trailing foot's contact" in sim.failure_detail
     assert "past the toe" in sim.failure_detail
     assert sim.trailing_force.shape == (len(sim.t), 2) and sim.trailing_force[-1, 1] > 0
+
+
+def test_a_landing_off_the_sole_keeps_its_impact(tmp_path):
+    """When the first sample off the sole is a step's post-impact row (the new stance foot
+    lands behind its heel), the walk ends there with that impact kept: every sample's step
+    has its impact, so the playback world and the file still work. (The rigid run's record
+    with that row's torso pitched back beyond the heel's range.)"""
+    _child, model = rocker_model()
+    gait = device_gait(None, True)
+    opts = SimOptions(duration=1.2).validated()
+    controller = default_controller(gait)
+    rec = run_hybrid(ClosedLoop(model, controller, opts), np.r_[gait.q[0], gait.dq[0]], 0.0, 1.2)
+    post = int(np.argmax(np.asarray(rec.step) == 1))  # the first step's post-impact row
+    x = np.array(rec.x[post], dtype=float)
+    heel_pitch = model.sole_pitch_range[0]
+    x[0] += (heel_pitch - 0.05) - x[:5] @ model.stance_pitch_gradient  # torso: k_st[0] = 1
+    rec.x[post] = x
+    sim = build_simulation(rec, model, gait, controller, opts)
+    assert sim.outcome == "off_sole" and "behind the heel" in sim.failure_detail
+    assert len(sim.t) == post + 1 and len(sim.impact_times) == 1 == sim.step[-1]
+    assert sim.world_trajectory() is not None
+    assert len(pedexo.Simulation.load(sim.save(tmp_path / "walk.npz")).impact_times) == 1
