@@ -84,8 +84,9 @@ foot:
 # height, men's 18.5 % ("A study of the rollover shape in unimpaired persons", J. Prosthet.
 # Orthot., July 2013). pedexo takes 0.18 H, within one SD of both, where its sweep
 # (docs/rocker_geometry.txt) meets the device mode's targets at ages 6, 8 and 11 with the contact
-# held on the sole (below): 0.20 H leaves the 8-year-old's stance knee 5.1 deg RMS from
-# Schwartz's, 0.22 H puts every joint on its moment bound. (Before the sole was enforced 0.20 H
+# held on the sole (below) and no moment bound active: 0.20 H leaves the 8-year-old's stance knee
+# 5.1 deg RMS from Schwartz's, 0.22 H puts every joint on its moment bound, and 0.159 H meets the
+# targets only with the stance knee on its 1.45x bound. (Before the sole was enforced 0.20 H
 # fitted best: its contact rolled to 0.92 foot lengths in front of the ankle, past the toe.
 # Earlier pedexo used 0.3 leg lengths = 0.159 H, the radius that minimizes a rolling-foot
 # walker's step-to-step transition work: Adamczyk, Collins & Kuo, J. Exp. Biol. 209:3953-3963,
