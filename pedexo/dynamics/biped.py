@@ -36,7 +36,13 @@ from ..conventions import (
 )
 from ..errors import InvalidInputError
 from ..fitting import Child, FrameFit, build_urdf
-from .rocker import contact_point_jacobian, foot_radius, inelastic_impact, sole_pitch_range
+from .rocker import (
+    contact_point_jacobian,
+    foot_radius,
+    inelastic_impact,
+    sole_extent,
+    sole_pitch_range,
+)
 from .rooted import StanceRootedModel
 from .sagittal import sagittal_model
 
@@ -143,7 +149,9 @@ class BipedModel:
         self._Jphi_template = np.vstack([np.zeros((2, 5)), np.eye(5)])
         self.foot_radius = foot_radius(urdf)
         """R [m] of the rocker feet (0: point feet), see :func:`foot_radius`."""
-        self.sole_pitch_range = sole_pitch_range(urdf, self.foot_radius)
+        self.sole = sole_extent(urdf) if self.foot_radius else None
+        """(x_heel, x_toe) [m] of a rocker's sole from the arc's centre (:func:`sole_extent`)."""
+        self.sole_pitch_range = sole_pitch_range(self.sole, self.foot_radius)
         """Shank pitch range [rad] that keeps a rocker's contact on its sole (heel to toe)."""
         self.stance_pitch_gradient, self.swing_pitch_gradient = self._pitch_gradients()
         """∂φ/∂q (5,) of each shank's absolute pitch (constant on a planar chain)."""

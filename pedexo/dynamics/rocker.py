@@ -65,12 +65,12 @@ def sole_extent(urdf: str | None) -> tuple[float, float] | None:
     return None
 
 
-def sole_pitch_range(urdf: str | None, radius: float) -> tuple[float, float]:
-    """The foot's pitch φ [rad] for which the rolling contact lies on the sole: P sits
-    R sin φ in front of the arc's centre along the foot, so φ ∈ [asin(x_heel / R),
-    asin(x_toe / R)] (:func:`sole_extent`); (−∞, ∞) for point feet or without a sole."""
-    extent = sole_extent(urdf) if radius > 0 else None
-    if extent is None:
+def sole_pitch_range(extent: tuple[float, float] | None, radius: float) -> tuple[float, float]:
+    """The foot's pitch φ [rad] for which the rolling contact lies on the sole ``extent``
+    (x_heel, x_toe) [m] (:func:`sole_extent`): P sits R sin φ in front of the arc's centre
+    along the foot, so φ ∈ [asin(x_heel / R), asin(x_toe / R)]; (−∞, ∞) for point feet or
+    without a sole."""
+    if extent is None or radius <= 0:
         return -math.inf, math.inf
     heel, toe = (max(-1.0, min(1.0, x / radius)) for x in extent)
     return math.asin(heel), math.asin(toe)

@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..dynamics import BipedModel
-from ..dynamics.rocker import sole_extent
 
 if TYPE_CHECKING:  # result.py calls check_sole
     from .result import RunRecord
@@ -31,11 +30,14 @@ scuffing tolerance): the optimizer holds the contact on the sole at its collocat
 the closed loop's tracking error moves it by millimetres."""
 
 
-def contact_along_sole(model: BipedModel, q: np.ndarray) -> np.ndarray:
-    """Where the stance rocker touches the ground along its foot [m], from the arc's centre
-    (forward positive), at the pinned configurations ``q`` (N, 5): R sin φ_stance."""
-    pitch = np.asarray(q, dtype=float).reshape(-1, 5) @ model.stance_pitch_gradient
-    return model.foot_radius * np.sin(pitch)
+def contact_along_sole(
+    model: BipedModel, q: np.ndarray, pitch_gradient: np.ndarray | None = None
+) -> np.ndarray:
+    """Where a rocker touches the ground along its foot [m], from the arc's centre (forward
+    positive), at the pinned configurations ``q`` (N, 5): R sin φ, φ the shank's pitch of
+    ``pitch_gradient`` (default the stance leg's, ``model.stance_pitch_gradient``)."""
+    k = model.stance_pitch_gradient if pitch_gradient is None else pitch_gradient
+    return model.foot_radius * np.sin(np.asarray(q, dtype=float).reshape(-1, 5) @ k)
 
 
 def check_sole(rec: RunRecord, model: BipedModel, trailing: np.ndarray | None = None) -> None:
@@ -43,15 +45,14 @@ def check_sole(rec: RunRecord, model: BipedModel, trailing: np.ndarray | None = 
     :data:`SOLE_TOLERANCE` off the sole, or whose trailing (swing-leg) contact does where
     ``trailing`` (N,) marks it on the ground (double support): outcome ``off_sole``, later
     samples, impacts, pushes and contact episodes dropped. Nothing for point feet or a URDF
-    without a sole."""
-    extent = sole_extent(model.urdf) if model.foot_radius else None
-    if extent is None or not rec.t:
+    without a sole (``model.sole``)."""
+    if model.sole is None or not rec.t:
         return
-    heel, toe = extent
+    heel, toe = model.sole
     q = np.asarray(rec.x, dtype=float)[:, :5]
     feet = [("stance", contact_along_sole(model, q), np.ones(len(q), dtype=bool))]
     if trailing is not None:
-        along = model.foot_radius * np.sin(q @ model.swing_pitch_gradient)
+        along = contact_along_sole(model, q, model.swing_pitch_gradient)
         feet.append(("trailing", along, np.asarray(trailing, dtype=bool)))
     first = len(q)
     for name, along, down in feet:
