@@ -106,9 +106,7 @@ def double_support_stability(
         fp = fixed_point(step_map, x0, tol=tol, max_iterations=max_iterations, delta=delta)
     except SolverError as error:
         raise SolverError(f"two-domain return map: {error}", status=error.status) from None
-    eig = np.linalg.eigvals(fp.jacobian)
-    eig = eig[np.argsort(-np.abs(eig), kind="stable")]  # as poincare_analysis orders them
-    radius = float(np.abs(eig[0]))
+    eig, radius = fp.eigenvalues, fp.spectral_radius  # as poincare_analysis orders them
     t_ds, period = steps[fp.z.tobytes()]  # fixed_point evaluated the map at its result
     return TwoDomainStability(
         fixed_point=fp.z,

@@ -61,6 +61,18 @@ class FixedPoint:
     residual: float
     map_evaluations: int
 
+    @functools.cached_property
+    def eigenvalues(self) -> np.ndarray:
+        """The eigenvalues of ∂P/∂z at z*, largest modulus first (a stable sort: equal moduli
+        keep NumPy's order)."""
+        eig = np.linalg.eigvals(self.jacobian)
+        return eig[np.argsort(-np.abs(eig), kind="stable")]
+
+    @property
+    def spectral_radius(self) -> float:
+        """The largest eigenvalue modulus: the fixed point is stable when it is below 1."""
+        return float(np.abs(self.eigenvalues[0]))
+
 
 def fixed_point(
     step_map: Callable[[np.ndarray], np.ndarray],

@@ -360,9 +360,7 @@ def poincare_analysis(
         rec = run_step(x_plus, record=True)
     x_star = chart.to_x(solution.z)
     sim = build_simulation(rec, model, gait, loop.controller, loop.options)
-    eig = np.linalg.eigvals(solution.jacobian)
-    eig = eig[np.argsort(-np.abs(eig), kind="stable")]
-    radius = float(np.max(np.abs(eig)))
+    eig, radius = solution.eigenvalues, solution.spectral_radius
     impact_info = {
         k: impact[k]
         for k in (
