@@ -44,6 +44,8 @@ if TYPE_CHECKING:  # the names below load on first use (see __getattr__)
         xacro_args,
     )
     from .gait import (
+        MODE_FEET,
+        MODES,
         SPEEDS,
         Gait,
         GaitOptions,
@@ -98,6 +100,8 @@ _STAGES: dict[str, tuple[str, ...]] = {
         "xacro_args",
     ),
     "pedexo.gait": (
+        "MODES",
+        "MODE_FEET",
         "SPEEDS",
         "Gait",
         "GaitOptions",
@@ -161,6 +165,8 @@ def export_html(result: Gait | Simulation, path: str, **options: Any) -> Any:
 
 __all__ = [
     "IOFL",
+    "MODES",
+    "MODE_FEET",
     "SPEEDS",
     "Actuator",
     "BipedModel",

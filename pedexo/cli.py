@@ -45,13 +45,19 @@ from .cli_normative import (
     check_normative_outputs,
     write_normative,
 )
-from .cli_options import add_dataclass_flags, number, options_from, read_options_file
+from .cli_options import (
+    add_dataclass_flags,
+    add_mode_argument,
+    number,
+    options_from,
+    read_options_file,
+)
 from .comparison import simulation_table
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError, Terminated, raise_terminated
 from .export import FORMATS, OPENSIM_MODELS, export, export_format
 from .fitting import Child, FrameFit, build_urdf, combined_links, fit_exoskeleton
-from .gait import Gait, GaitOptions, optimize_gait, reference_gait
+from .gait import MODE_FEET, Gait, GaitOptions, optimize_gait, reference_gait
 from .report import gait_results_table, parameter_tables, stability_table
 from .reproduce import reproduce
 from .simulation import (
@@ -150,13 +156,17 @@ def _check_suffix(path: str, suffix: str, what: str) -> None:
         raise InvalidInputError(what, path, f"a file name ending in {suffix} (the format written)")
 
 
-def _add_foot_arguments(p: argparse.ArgumentParser, device: bool = False) -> None:
+def _add_foot_arguments(p: argparse.ArgumentParser, mode: bool = False) -> None:
     p.add_argument(
         "--foot",
         choices=("point", "rocker"),
-        default=None if device else "point",
-        help="point: the paper's point feet (default; rocker with --device); rocker: "
-        "circular-arc feet that roll",
+        default=None if mode else "point",
+        help=(
+            "point: the paper's point feet; rocker: circular-arc feet that roll (default: the "
+            "mode's foot, rocker in device mode)"
+            if mode
+            else "point: the paper's point feet (default); rocker: circular-arc feet that roll"
+        ),
     )
     p.add_argument(
         "--rocker-radius",
@@ -226,10 +236,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     if args.verbose:
         options["verbose"] = True
     # bad options fail before the work
-    chosen = GaitOptions.device(**options) if args.device else GaitOptions.from_overrides(options)
+    chosen = GaitOptions.for_mode(args.mode, **options)
     reference_gait(args.speed)  # an unknown speed group too
     child, fit = _child_and_fit(args)
-    foot = args.foot or ("rocker" if args.device else "point")
+    foot = args.foot or MODE_FEET[args.mode]
     model = BipedModel.from_child(
         child, fit, foot=foot, rocker_radius=args.rocker_radius, rocker_offset=args.rocker_offset
     )
@@ -350,7 +360,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     out = Output(args)
-    result = reproduce(args.age, args.out, progress=out.say, device=args.device)
+    result = reproduce(args.age, args.out, progress=out.say, point_feet=args.point_feet)
     out.result(result.table, result.summary)
     out.say(f"results in {result.out}/ ({sum(result.timings.values()):.1f} s)")
     return 0
@@ -421,15 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="Free",
         help="reference speed group: 'Very Slow', Slow, Free (default), Fast, 'Very Fast'",
     )
-    _add_foot_arguments(p, device=True)
-    p.add_argument(
-        "--device",
-        action="store_true",
-        help="the device-mode candidate (GaitOptions.device()): rocker feet, the torque term "
-        "weighted by the normative moments and scaled to the child's mass, each torque within "
-        "1.45x the child's normative peak, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; flags "
-        "given override it",
-    )
+    add_mode_argument(p)
+    _add_foot_arguments(p, mode=True)
     add_dataclass_flags(p, GaitOptions, "gait options (GaitOptions)", skip=("verbose",))
     with_options_file(p)
     with_json(p)
@@ -532,9 +535,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--age", type=number, default=8.0, help="[yr], 6-11 (default 8)")
     p.add_argument("--out", default="results", help="output directory (default results/)")
     p.add_argument(
-        "--device",
+        "--point-feet",
         action="store_true",
-        help="also the device-mode candidate (rocker feet, GaitOptions.device()) as a third column",
+        help="also the contact-valid gait on the paper's point feet (the default GaitOptions) as "
+        "a third column",
     )
     with_json(p)
     p.set_defaults(run=_cmd_reproduce)

@@ -8,18 +8,19 @@ import sys
 from typing import Any
 
 from .cli_common import EXIT_FAILED, Output, number, with_json, with_options_file
-from .cli_options import add_dataclass_flags, options_from, read_options_file
+from .cli_options import add_dataclass_flags, add_mode_argument, options_from, read_options_file
 from .errors import InvalidInputError
 from .gait import SPEEDS, GaitOptions
-from .library import device_option_set, library
+from .library import library
 from .library_index import check_children
 
 __all__ = ["add_library_command"]
 
 
 def _option_sets(args: argparse.Namespace) -> tuple[dict[str, Any], ...]:
-    """The option sets: each table of ``--option-sets`` over the common GaitOptions flags and
-    ``--options`` (a set's own values win), or one set of the common options."""
+    """The option sets: each table of ``--option-sets`` over ``--mode``, the common GaitOptions
+    flags and ``--options`` (a set's own values win), or one set, named after the mode, of the
+    mode and the common options."""
     base = options_from(
         args, GaitOptions, read_options_file(args.options, "gait") if args.options else {}
     )
@@ -29,14 +30,8 @@ def _option_sets(args: argparse.Namespace) -> tuple[dict[str, Any], ...]:
             raise InvalidInputError(
                 "--option-sets", args.option_sets, "a file with a list 'option_sets' of tables"
             )
-        if args.device:
-            raise InvalidInputError(
-                "--device", "with --option-sets", "one of them (an option set takes foot: rocker)"
-            )
-        return tuple({**base, **s} for s in data)
-    if args.device:
-        return (device_option_set(**base),)
-    return ({"name": "default", **base},) if base else ()
+        return tuple({"mode": args.mode, **base, **s} for s in data)
+    return ({"name": args.mode, "mode": args.mode, **base},)
 
 
 def _cmd_library(args: argparse.Namespace) -> int:
@@ -95,14 +90,14 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
     p.add_argument(
         "--option-sets",
         metavar="FILE",
-        help="TOML/YAML file with a list 'option_sets' of tables: name, foot (point or rocker) "
-        "and GaitOptions fields",
+        help="TOML/YAML file with a list 'option_sets' of tables: name, mode (device, point or "
+        "paper), foot (point or rocker; default the mode's) and GaitOptions fields",
     )
-    p.add_argument(
-        "--device",
-        action="store_true",
-        help="one option set, device: the device-mode candidate (rocker feet, "
-        "GaitOptions.device(); flags given override it)",
+    add_mode_argument(
+        p,
+        "the mode of the option sets that name none (device, the default: rocker feet and "
+        "GaitOptions.device(); point: point feet, the default GaitOptions; paper: point feet, "
+        "GaitOptions.paper())",
     )
     p.add_argument("--stability", action="store_true", help="Poincaré analysis of each gait too")
     p.add_argument("--workers", type=int, metavar="N", help="local processes (default all CPUs)")

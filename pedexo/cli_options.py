@@ -21,13 +21,35 @@ from typing import Any
 import yaml
 
 from .errors import InvalidInputError, NumberText, PedexoError
+from .gait.options import MODES
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["add_dataclass_flags", "field_help", "number", "options_from", "read_options_file"]
+__all__ = [
+    "MODE_HELP",
+    "add_dataclass_flags",
+    "add_mode_argument",
+    "field_help",
+    "number",
+    "options_from",
+    "read_options_file",
+]
+
+MODE_HELP = (
+    "device (default): rocker feet and GaitOptions.device(): the torque term weighted by the "
+    "normative moments and scaled to the child's mass, each torque within 1.45x the child's "
+    "normative peak, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; point: point feet, the default "
+    "GaitOptions (contact-valid); paper: point feet, GaitOptions.paper() (the paper's "
+    "constraints only). Flags given override the mode's options"
+)
+
+
+def add_mode_argument(p: argparse.ArgumentParser, help: str = MODE_HELP) -> None:
+    """``--mode {device,point,paper}`` (default device; :data:`pedexo.gait.MODES`)."""
+    p.add_argument("--mode", choices=MODES, default="device", help=help)
 
 
 def field_help(cls: type) -> dict[str, str]:

@@ -265,7 +265,7 @@ def _section6_rows(
                 f"peak moment / normative, {joint}",
                 lambda f, i=i: f["normative"]["moment_ratio"][i],
                 None,
-                "Schwartz 2008 Free x child mass; device target <= 1.5 (issue 11)",
+                "Schwartz 2008 Free x child mass; device-mode target <= 1.5",
             )
         )
     normative_bw = modes[0]["normative"]["normative_vertical_force_bw"] if modes else math.nan
@@ -274,7 +274,7 @@ def _section6_rows(
             "peak vertical ground force (child body weights)",
             lambda f: f["normative"]["vertical_force_bw"],
             None,
-            f"normative {normative_bw:.2f}; device target <= 1.4 (issue 11)",
+            f"normative {normative_bw:.2f}; device-mode target <= 1.4",
         )
     )
     if any("mujoco" in f for f in modes):
@@ -342,11 +342,12 @@ def comparison_table(
     targets: Spatiotemporal,
     paper_mode: ModeResult,
     default: ModeResult,
-    device: ModeResult | None = None,
+    point: ModeResult | None = None,
 ) -> str:
-    """One table: the paper's numbers beside pedexo's paper mode, pedexo's default and, when
-    given, the device-mode candidate (blank paper cell: not reported)."""
-    modes = [paper_mode, default] + ([device] if device is not None else [])
+    """One table: the paper's numbers beside pedexo's paper mode, pedexo's default (device
+    mode) and, when given, the contact-valid point-foot gait (blank paper cell: not
+    reported)."""
+    modes = [paper_mode, default] + ([point] if point is not None else [])
     width = len(modes)
     rows: list[list[object]] = []
     is8 = is_paper_child(child.to_dict())
@@ -374,20 +375,21 @@ def comparison_table(
         rows += _segments_rows("Table 6", PAPER["table6"], ours6, width)
         note = "  (Table 6 thigh mass 4.60 contradicts Tables 2 + 4 = 4.404 kg)"
         rows.append([note, None, *[None] * width, ""])
-    names = ["paper mode", "default", "device"][: len(modes)]
+    names = ["paper mode", "default", "point feet"][: len(modes)]
     rows += _section6_rows([mode.figures for mode in modes], is8, names)
-    device_note = (
-        "; pedexo device (candidate): rocker feet, GaitOptions.device(), feedforward + PD"
-        if device is not None
+    point_note = (
+        "; pedexo point feet: the contact-valid gait on the paper's point feet, feedforward + PD"
+        if point is not None
         else ""
     )
     return format_table(
-        ["quantity", "paper", "pedexo paper mode", "pedexo default"]
-        + (["pedexo device (candidate)"] if device is not None else [])
+        ["quantity", "paper", "pedexo paper mode", "pedexo default (device)"]
+        + (["pedexo point feet"] if point is not None else [])
         + ["note"],
         rows,
         f"pedexo reproduce: {child.describe()}\n"
-        "paper mode: the paper's constraints and PD law (18), simulated without contact checks as "
-        "in the paper; pedexo default: contact-valid gait, feedforward + PD, every check on"
-        + device_note,
+        "paper mode: the paper's point feet, constraints and PD law (18), simulated without "
+        "contact checks as in the paper; pedexo default, device mode: rocker feet, a child's "
+        "torques and ground forces (GaitOptions.device()), feedforward + PD, every check on"
+        + point_note,
     )

@@ -106,11 +106,12 @@ __all__ = [
 
 
 def device_option_set(**overrides: Any) -> dict[str, Any]:
-    """The option set of the device-mode candidate: rocker feet and ``GaitOptions.device()``
-    (``overrides``: GaitOptions fields that replace its values), named ``device``."""
+    """The option set of device mode, the default: rocker feet and ``GaitOptions.device()``
+    (``overrides``: GaitOptions fields that replace its values), named ``device``, with every
+    value spelled out."""
     options = dataclasses.asdict(GaitOptions.device(**overrides))
     options.pop("verbose")
-    return {"name": "device", "foot": "rocker", **options}
+    return {"name": "device", "mode": "device", "foot": "rocker", **options}
 
 
 STATUSES = ("ok", "failed", "invalid", "error", "pending")
@@ -128,10 +129,11 @@ class LibraryOptions:
         children: a CSV file of measured children (columns: ``CHILD_COLUMNS`` of
             :mod:`pedexo.library_index`), or its rows as mappings.
         speeds: speed groups (default all five, :data:`~pedexo.gait.SPEEDS`).
-        option_sets: option sets, each a mapping of a ``name``, optionally a ``foot``
-            (``"point"``, the default, or ``"rocker"``) and :class:`GaitOptions` overrides,
-            e.g. ``{"name": "limited", "torque_limit": 21.1}`` (default one set, ``default``,
-            of the default options; :func:`device_option_set` the device-mode candidate's).
+        option_sets: option sets, each a mapping of a ``name``, optionally a ``mode`` (one
+            of :data:`~pedexo.gait.MODES`, default ``"device"``), a ``foot`` (``"point"`` or
+            ``"rocker"``, default the mode's) and :class:`GaitOptions` overrides of the mode's
+            options, e.g. ``{"name": "limited", "torque_limit": 21.1}`` (default one set,
+            ``device``: device mode, :func:`device_option_set`).
         snap_to_hole: the fitted thigh length on the nearest hole (see ``fit_exoskeleton``).
         stability: also run the Poincaré analysis of every gait (≈ 1 s per case).
         workers: processes of the local pool (default: every CPU); 1: serial, in this process.

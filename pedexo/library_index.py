@@ -31,7 +31,7 @@ from .conventions import ACTUATED
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError
 from .fitting import Child, actuator, fit_exoskeleton
-from .gait import SPEEDS, Gait, GaitOptions, GaitProblem, spatiotemporal
+from .gait import MODE_FEET, MODES, SPEEDS, Gait, GaitOptions, GaitProblem, spatiotemporal
 from .gait.schwartz import check_speed
 from .simulation import default_controller, poincare_analysis
 from .simulation.stability import STABILITY_TOLERANCES
@@ -40,6 +40,7 @@ __all__ = [
     "CENSUS_AGES",
     "CHILD_COLUMNS",
     "COLUMNS",
+    "DEFAULT_OPTION_SET",
     "FEET",
     "NAME",
     "blank_row",
@@ -252,17 +253,25 @@ def check_children(
 
 
 FEET = ("point", "rocker")
-"""The feet an option set's ``foot`` may name (default ``"point"``)."""
+"""The feet an option set's ``foot`` may name (default: its mode's, :data:`MODE_FEET`)."""
+
+DEFAULT_OPTION_SET: dict[str, Any] = {"name": "device", "mode": "device"}
+"""The option set of a library that names none: device mode (:data:`pedexo.gait.MODES`)."""
 
 
 def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]:
-    """The ``foot`` of an option set (``"point"`` when it names none) and its validated
-    :class:`GaitOptions` (its other keys but ``name``), or an error."""
-    foot = option_set.get("foot", "point")
+    """The ``foot`` of an option set and its validated :class:`GaitOptions`: its ``mode``
+    (one of :data:`MODES`, default ``"device"``) with its other keys but ``name`` and
+    ``foot`` as overrides; the foot is the mode's unless it names one. An error names the
+    first bad key."""
+    mode = option_set.get("mode", "device")
+    if mode not in MODES:
+        raise InvalidInputError("option set mode", mode, f"one of {', '.join(MODES)}")
+    foot = option_set.get("foot", MODE_FEET[mode])
     if foot not in FEET:
         raise InvalidInputError("option set foot", foot, f"one of {FEET}")
-    overrides = {k: v for k, v in option_set.items() if k not in ("name", "foot")}
-    return str(foot), GaitOptions.from_overrides(overrides)
+    overrides = {k: v for k, v in option_set.items() if k not in ("name", "mode", "foot")}
+    return str(foot), GaitOptions.for_mode(mode, **overrides)
 
 
 def case_key(case: Mapping[str, Any]) -> str:
@@ -283,7 +292,7 @@ def plan_cases(
 ) -> list[dict[str, Any]]:
     """The cases, in the index's order (children, then speeds, then option sets), each with
     its ``name`` (``<child>_<speed>_<option set>``) and ``key``. Neither ages nor children:
-    :data:`CENSUS_AGES`; no option set: one, ``default``."""
+    :data:`CENSUS_AGES`; no option set: :data:`DEFAULT_OPTION_SET`."""
     if not ages and children is None:
         ages = CENSUS_AGES
     speeds = [check_speed(s) for s in speeds]
@@ -298,7 +307,7 @@ def plan_cases(
         if ident in ids:
             raise InvalidInputError("child id", ident, "one child per id (ages and children)")
         ids.add(ident)
-    sets = option_sets or ({"name": "default"},)
+    sets = option_sets or (DEFAULT_OPTION_SET,)
     resolved = []
     for s in sets:
         foot, chosen = resolve_option_set(s)

@@ -66,12 +66,17 @@ def parameter_tables(child: Child, fit: FrameFit) -> str:
     return "\n\n".join(blocks)
 
 
+RATING_TOLERANCE = 1e-6
+"""Relative margin of a torque over its rating that still counts as within it: a gait whose
+torque is bounded at the rating (``torque_limit``) meets the bound to IPOPT's tolerance only."""
+
+
 def peak_rating_note(peak: float) -> str:
     """Whether a peak torque [N·m] is within the actuator's peak rating (Section 2.2)."""
     rating = actuator().peak_torque
     if not math.isfinite(peak):
         return ""
-    return f"{'within' if peak <= rating else 'EXCEEDS'} actuator peak {rating:g}"
+    return f"{'within' if _within(peak, rating) else 'EXCEEDS'} actuator peak {rating:g}"
 
 
 def continuous_rating_note(rms: float) -> str:
@@ -79,7 +84,11 @@ def continuous_rating_note(rms: float) -> str:
     rating = actuator().continuous_torque
     if not math.isfinite(rms):
         return ""
-    return f"{'within' if rms <= rating else 'EXCEEDS'} continuous {rating:g}"
+    return f"{'within' if _within(rms, rating) else 'EXCEEDS'} continuous {rating:g}"
+
+
+def _within(value: float, rating: float) -> bool:
+    return value <= rating * (1.0 + RATING_TOLERANCE)
 
 
 def is_paper_child(child: dict[str, Any]) -> bool:

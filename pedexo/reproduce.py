@@ -7,11 +7,13 @@ stability → MuJoCo → plots → playback page, in two modes side by side:
   cone) and its phase-based PD law (18) with its gains, simulated as in the paper (which does not
   look at the contact) — and then with every contact check on, to say honestly whether that walk
   is physically possible;
-* **pedexo's default** (device mode): the contact-valid optimization and the optimized torques
-  fed forward (:class:`~pedexo.simulation.FeedforwardPD`), with every contact check on, and
-  the same walk in MuJoCo as an independent compliant-contact check.
+* **pedexo's default, device mode**: the child's URDF with rocker feet, the contact-valid
+  optimization with a child's torques and ground forces (``GaitOptions.device()``) and the
+  optimized torques fed forward (:class:`~pedexo.simulation.FeedforwardPD`), with every contact
+  check on, and the same walk in MuJoCo as an independent compliant-contact check;
+* optionally (``point_feet``) the contact-valid gait on the paper's point feet, the same way.
 
-One table puts the paper's values (Tables 2, 5 and 6, Section 6) beside both.
+One table puts the paper's values (Tables 2, 5 and 6, Section 6) beside each mode.
 """
 
 from __future__ import annotations
@@ -34,14 +36,15 @@ from .gait import Gait, compare_to_normative, spatiotemporal
 from .library_engines import cpus
 from .paper import PAPER
 from .reproduce_modes import (
+    DEVICE_MUJOCO_DURATION,
     InlineRunner,
     Runner,
     WorkerRunner,
     default_law,
     default_mode,
-    device_mode,
     mujoco_walk,
     paper_mode,
+    point_mode,
     save_plots,
 )
 from .simulation import PoincareResult, Simulation
@@ -51,13 +54,13 @@ __all__ = ["PAPER", "ModeResult", "ReproduceResult", "reproduce"]
 
 @dataclass
 class ReproduceResult:
-    """What :func:`reproduce` made: file paths, the two modes, the comparison table."""
+    """What :func:`reproduce` made: file paths, the modes, the comparison table."""
 
     out: Path
     files: dict[str, Path] = field(default_factory=dict)
     paper: ModeResult | None = None
     default: ModeResult | None = None
-    device: ModeResult | None = None
+    point: ModeResult | None = None
     table: str = ""
     summary: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
@@ -88,25 +91,28 @@ def reproduce(
     stability: bool = True,
     mujoco: bool = True,
     parallel: bool | None = None,
-    device: bool = False,
+    point_feet: bool = False,
 ) -> ReproduceResult:
-    """Run the whole pipeline for the average child of ``age`` in both modes; write every result.
+    """Run the whole pipeline for the average child of ``age`` in paper mode and in pedexo's
+    default, device mode; write every result.
 
     The exoskeleton is set as in the paper's Tables 4 and 6 (thigh length = the child's thigh
     length); the nearest hole of the real frame is reported beside it. ``mujoco``: also walk
     pedexo's default in MuJoCo (skipped, with a note, when MuJoCo is not installed).
-    ``parallel``: compute paper mode and the default's MuJoCo walk (with ``device``: paper
-    mode, the device candidate and the default's plots) in a second process while this one
+    ``parallel``: compute paper mode and the default's MuJoCo walk (with ``point_feet``: paper
+    mode, the point-foot mode and the default's plots) in a second process while this one
     computes the default (``None``: when this process may use two or more cores); the results
     are the same either way, paper mode's progress lines then come at the end.
-    ``device``: also the device-mode candidate (rocker feet, ``GaitOptions.device()``) as a
-    third column, computed after paper mode (its files carry ``_device``).
+    ``point_feet``: also the contact-valid gait on the paper's point feet (the default
+    ``GaitOptions``) as a third column, computed after paper mode (its files carry ``_point``).
 
-    Files in ``out``: ``child<age>.urdf``; ``gait<age>.json``, ``sim<age>.npz`` (pedexo's
-    default), ``gait<age>_paper.json``, ``sim<age>_paper.npz`` (paper mode);
-    ``stability<age>.json`` (both); ``normative<age>.csv``, ``normative<age>_paper.csv`` (the
-    joint moments, powers and ground force against Schwartz 2008); ``mujoco<age>.npz``;
-    ``plots/*.png`` and ``playback<age>.html`` (pedexo's default); ``summary<age>.json`` and
+    Files in ``out``: ``child<age>.urdf`` (rocker feet: the default's) and
+    ``child<age>_point.urdf`` (the paper's point feet: paper mode's); ``gait<age>.json``,
+    ``sim<age>.npz`` (pedexo's default), ``gait<age>_paper.json``, ``sim<age>_paper.npz`` (paper
+    mode); ``stability<age>.json`` (both); ``normative<age>.csv``, ``normative<age>_paper.csv``
+    (the joint moments, powers and ground force against Schwartz 2008); ``mujoco<age>.npz``,
+    ``mujoco<age>_paper.npz``; ``plots/*.png`` and ``playback<age>.html`` (pedexo's default);
+    ``summary<age>.json`` and
     ``manifest.json`` (inputs, version, every file's size and SHA-256). They are written as a
     complete set or not at all: into a temporary folder beside ``out``, moved into place at the
     end (replacing an earlier set of results; a folder of other files is refused).
@@ -115,7 +121,12 @@ def reproduce(
     with StagedFolder(out) as stage:
         if parallel is None:
             parallel = cpus() >= 2
-        modes = {"stability": stability, "mujoco": mujoco, "parallel": parallel, "device": device}
+        modes = {
+            "stability": stability,
+            "mujoco": mujoco,
+            "parallel": parallel,
+            "point_feet": point_feet,
+        }
         result = _run(child, age, stage.path, progress, html, plots, modes)
         stage.commit({"age": age, "speed": "Free", "frame": "paper's configuration"}, __version__)
     result.out = stage.target
@@ -133,7 +144,7 @@ def _run(
     modes: dict[str, bool],
 ) -> ReproduceResult:
     """The pipeline, writing into ``folder`` (the staging folder of :func:`reproduce`);
-    ``modes``: the ``stability``, ``mujoco``, ``parallel`` and ``device`` flags of
+    ``modes``: the ``stability``, ``mujoco``, ``parallel`` and ``point_feet`` flags of
     :func:`reproduce`."""
     result = ReproduceResult(out=folder)
     tag = f"{age:g}".replace(".", "_")
@@ -150,25 +161,28 @@ def _run(
         f"[1/6] child and frame: {child.describe()}; {fit.describe()} "
         f"(nearest hole {fit_exoskeleton(child).describe()})"
     )
-    urdf = build_urdf(child, fit)
-    result.files["urdf"] = write_text_atomic(urdf, folder / f"child{tag}.urdf")
-    model = BipedModel.from_urdf(urdf)
+    models = {}
+    for name, foot, suffix in (("default", "rocker", ""), ("point", "point", "_point")):
+        urdf = build_urdf(child, fit, foot=foot)
+        path = folder / f"child{tag}{suffix}.urdf"
+        result.files[f"urdf{suffix}"] = write_text_atomic(urdf, path)
+        models[name] = BipedModel.from_urdf(urdf)
     done("urdf")
 
     with WorkerRunner() if modes["parallel"] else contextlib.nullcontext(InlineRunner()) as run:
-        _modes(result, model, child, fit, progress, folder, tag, html, plots, modes, run)
+        _modes(result, models, child, fit, progress, folder, tag, html, plots, modes, run)
     done("modes, plots and page")
     progress("[6/6] comparison with the paper")
     paper, default = result.paper, result.default
     assert paper is not None and default is not None  # _modes sets both
     targets = spatiotemporal(child.leg_length, "Free")
-    result.table = comparison_table(child, fit, targets, paper, default, result.device)
+    result.table = comparison_table(child, fit, targets, paper, default, result.point)
     result.summary = {
         "pedexo_version": __version__,
         "inputs": {"age": age, "speed": "Free", "frame": "paper's configuration"},
         "paper_mode": paper.summary(),
         "default": default.summary(),
-        **({"device": result.device.summary()} if result.device is not None else {}),
+        **({"point_feet": result.point.summary()} if result.point is not None else {}),
         "timings": result.timings,
         "files": {k: str(v.relative_to(folder)) for k, v in result.files.items()},
     }
@@ -180,13 +194,16 @@ def _run(
 
 
 PAPER_HEADER = "[2/6] paper mode: the paper's constraints and PD law (18), as in the paper"
-DEFAULT_HEADER = "[3/6] pedexo's default: contact-valid gait, feedforward + PD, checks on"
-DEVICE_HEADER = "      device-mode candidate: rocker feet, GaitOptions.device(), feedforward + PD:"
+DEFAULT_HEADER = (
+    "[3/6] pedexo's default, device mode: rocker feet, GaitOptions.device(), feedforward + PD, "
+    "checks on"
+)
+POINT_HEADER = "      point feet: the contact-valid gait, feedforward + PD:"
 
 
 def _modes(
     result: ReproduceResult,
-    model: BipedModel,
+    models: dict[str, BipedModel],
     child: Child,
     fit: Any,
     progress: Callable[[str], None],
@@ -197,33 +214,36 @@ def _modes(
     modes: dict[str, bool],
     run: Runner,
 ) -> None:
-    """Both modes, their files, the plots and the playback page of the default (see
+    """The modes, their files, the plots and the playback page of the default (``models``:
+    the ``default``'s, with rocker feet, and the ``point``-foot one of paper mode; see
     :mod:`pedexo.reproduce_modes` for which pieces run where)."""
     stability, mujoco = modes["stability"], modes["mujoco"]
     elsewhere = " (in a second process; its results follow the playback page)"
     progress(PAPER_HEADER + (elsewhere if run.parallel else ""))
-    paper_job = run.submit(paper_mode, model, child, fit, stability, mujoco)
+    paper_job = run.submit(paper_mode, models["point"], child, fit, stability, mujoco)
     if not run.parallel:
         result.paper = paper_job.collect(progress)
-    device_job = None
-    if modes["device"]:
-        device_job = run.submit(device_mode, child, fit, stability, mujoco)
+    point_job = None
+    if modes["point_feet"]:
+        point_job = run.submit(point_mode, models["point"], child, fit, stability, mujoco)
         if not run.parallel:
-            progress(DEVICE_HEADER)
-            result.device = device_job.collect(progress)
+            progress(POINT_HEADER)
+            result.point = point_job.collect(progress)
     progress(DEFAULT_HEADER)
+    model = models["default"]
     default = default_mode(model, child, fit, progress, stability)
     sim, gait = default.simulation, default.gait
     result.files["gait"] = gait.save(folder / f"gait{tag}.json")
     result.files["simulation"] = sim.save(folder / f"sim{tag}.npz")
     # the second process takes the default's MuJoCo walk after paper mode, and this process
-    # draws the plots; with device mode to compute there too, it takes the plots instead and
-    # this process the walk (the two processes take about as long either way)
+    # draws the plots; with the point-foot mode to compute there too, it takes the plots
+    # instead and this process the walk (the two processes take about as long either way)
     here = InlineRunner()
-    walk_elsewhere = run.parallel and not modes["device"]
+    walk_elsewhere = run.parallel and not modes["point_feet"]
     walk_job = None
+    walk = (mujoco_walk, model, gait, default_law(gait), DEVICE_MUJOCO_DURATION)
     if mujoco and walk_elsewhere:
-        walk_job = run.submit(mujoco_walk, model, gait, default_law(gait))
+        walk_job = run.submit(*walk)
     plots_job = None
     if plots:
         plotter = here if walk_elsewhere else run
@@ -234,7 +254,7 @@ def _modes(
         result.files["html"] = viz().export_html(sim, folder / f"playback{tag}.html", ghost=True)
     if mujoco:
         if walk_job is None:
-            walk_job = here.submit(mujoco_walk, model, gait, default_law(gait))
+            walk_job = here.submit(*walk)
         else:
             progress("      MuJoCo (in the second process):")
         default = replace(default, mujoco=walk_job.collect(progress))
@@ -242,9 +262,9 @@ def _modes(
     if run.parallel:
         progress("      paper mode:")
         result.paper = paper_job.collect(progress)
-        if device_job is not None:
-            progress(DEVICE_HEADER)
-            result.device = device_job.collect(progress)
+        if point_job is not None:
+            progress(POINT_HEADER)
+            result.point = point_job.collect(progress)
     if plots_job is not None:
         for name, path in plots_job.collect(progress).items():
             result.files[f"plot:{name}"] = path
@@ -253,12 +273,12 @@ def _modes(
 
 def _mode_files(result: ReproduceResult, folder: Path, tag: str) -> None:
     """The files of every mode but the default's gait and walk (written before the plots)."""
-    paper, default, device = result.paper, result.default, result.device
+    paper, default, point = result.paper, result.default, result.point
     assert paper is not None and default is not None
     # (name, file suffix, mode): the default's files carry no suffix
     modes = [("paper", "_paper", paper), ("default", "", default)]
-    if device is not None:
-        modes.append(("device", "_device", device))
+    if point is not None:
+        modes.append(("point", "_point", point))
     for _, suffix, mode in modes:
         if mode is not default:
             result.files[f"gait{suffix}"] = mode.gait.save(folder / f"gait{tag}{suffix}.json")

@@ -5,9 +5,10 @@ A mode is a gait, its walks, its Poincaré analysis and its MuJoCo walk
 
 * **paper mode**: the paper's optimization constraints and its PD law (18), simulated as in the
   paper (without contact checks) and again with every check on;
-* **pedexo's default**: the contact-valid gait, feedforward + PD, every check on;
-* **the device-mode candidate** (``reproduce(device=True)``): rocker feet and
-  ``GaitOptions.device()``, feedforward + PD, every check on.
+* **pedexo's default, device mode**: rocker feet and ``GaitOptions.device()`` (a child's
+  torques and ground forces), feedforward + PD, every check on;
+* **point feet** (``reproduce(point_feet=True)``): the contact-valid gait on the paper's point
+  feet (the default ``GaitOptions``), feedforward + PD, every check on.
 
 The pieces that do not depend on each other go to a :class:`Runner`: :class:`InlineRunner`
 computes them at once in this process; :class:`WorkerRunner` hands them to one spawned worker
@@ -15,7 +16,7 @@ process (a fresh interpreter that imports this module's pipeline, and matplotlib
 plots: no viewer), in the order given, while this process goes on. ``reproduce`` gives it paper
 mode whole and, once the default's gait is known, the default's MuJoCo walk
 (:func:`mujoco_walk`), and meanwhile computes the default's gait, walk and Poincaré analysis,
-the playback page and the plots (:func:`save_plots`). With the device-mode candidate the worker
+the playback page and the plots (:func:`save_plots`). With the point-foot mode the worker
 computes that mode after paper mode and the default's plots, and this process walks the
 default in MuJoCo instead. The two processes then take about as long. The results are the
 same either way (``tests/test_reproduce.py``: the worker's are this process's, bit for bit).
@@ -58,19 +59,19 @@ __all__ = [
     "WorkerRunner",
     "default_law",
     "default_mode",
-    "device_mode",
     "mujoco_walk",
     "paper_mode",
+    "point_mode",
     "save_plots",
 ]
 
 DURATION = 5.0
 """Simulated time of each closed-loop walk [s] (the paper's Figure 6)."""
 MUJOCO_DURATION = 10.0
-"""Simulated time of the MuJoCo walk [s]."""
+"""Simulated time of the point-foot modes' MuJoCo walks [s]."""
 DEVICE_MUJOCO_DURATION = 12.0
-"""Simulated time of the device candidate's MuJoCo walk [s]: its steps there are 5-10 % longer
-than the rigid ones (the contact's compliance under a rolling foot), 20 of them need 12 s."""
+"""Simulated time of device mode's MuJoCo walk [s]: its steps there are 3-4 % longer than the
+rigid ones (the contact's compliance under a rolling foot); 20 of them need 12 s."""
 
 Said = list[str]
 
@@ -170,24 +171,26 @@ def default_mode(
     progress: Callable[[str], None],
     stability: bool,
 ) -> ModeResult:
-    """pedexo's default: the contact-valid gait, feedforward + PD (:func:`default_law`), a 5 s
-    walk with every check on and its Poincaré analysis, without its MuJoCo walk
-    (:func:`mujoco_walk`, then ``dataclasses.replace(mode, mujoco=walk)``)."""
-    gait = optimize_gait(model, child, fit=fit)
-    return _feedforward_mode("pedexo default", model, gait, progress, stability)
-
-
-def device_mode(child: Child, fit: Any, stability: bool, mujoco: bool) -> tuple[ModeResult, Said]:
-    """The device-mode candidate: rocker feet (the child's URDF with them) and
-    ``GaitOptions.device()``, feedforward + PD, a 5 s walk with every check on, its Poincaré
-    analysis (finite differences: the exact sensitivities pin a point foot) and its MuJoCo
-    walk (:data:`DEVICE_MUJOCO_DURATION`)."""
-    said: Said = []
-    model = BipedModel.from_child(child, fit, foot="rocker")
+    """pedexo's default, device mode: ``GaitOptions.device()`` on ``model`` (the child's URDF
+    with rocker feet), feedforward + PD (:func:`default_law`), a 5 s walk with every check on
+    and its Poincaré analysis (finite differences: the exact sensitivities pin a point foot),
+    without its MuJoCo walk (:func:`mujoco_walk` with :data:`DEVICE_MUJOCO_DURATION`, then
+    ``dataclasses.replace(mode, mujoco=walk)``)."""
     gait = optimize_gait(model, child, fit=fit, options=GaitOptions.device())
-    mode = _feedforward_mode("pedexo device (candidate)", model, gait, said.append, stability)
+    return _feedforward_mode("pedexo default (device mode)", model, gait, progress, stability)
+
+
+def point_mode(
+    model: BipedModel, child: Child, fit: Any, stability: bool, mujoco: bool
+) -> tuple[ModeResult, Said]:
+    """Point feet: the contact-valid gait on ``model`` (the child's URDF with the paper's
+    point feet) of the default :class:`GaitOptions`, feedforward + PD, a 5 s walk with every
+    check on, its Poincaré analysis and its MuJoCo walk (:data:`MUJOCO_DURATION`)."""
+    said: Said = []
+    gait = optimize_gait(model, child, fit=fit)
+    mode = _feedforward_mode("pedexo point feet", model, gait, said.append, stability)
     if mujoco:
-        walk, lines = mujoco_walk(model, gait, default_law(gait), DEVICE_MUJOCO_DURATION)
+        walk, lines = mujoco_walk(model, gait, default_law(gait))
         said += lines
         mode = replace(mode, mujoco=walk)
     return mode, said

@@ -468,7 +468,7 @@ def stability_cases() -> list[Case]:
 def rocker_cases() -> list[Case]:
     """optimize_gait end to end with rocker feet (``--foot rocker``, issue 11's device target
     < 2 s), the 8-year-old at free speed, with the default options and with the device-mode
-    candidate's (``GaitOptions.device()``): the first solve in this process (the NLP built)
+    mode's (``GaitOptions.device()``): the first solve in this process (the NLP built)
     and again on the reused build, 3 runs each; and the 5 s closed loop on rocker feet."""
     from pedexo.gait.problem import clear_problem_cache
 
@@ -476,7 +476,7 @@ def rocker_cases() -> list[Case]:
     model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
     for label, options in (
         ("rocker feet", pedexo.GaitOptions()),
-        ("device candidate", pedexo.GaitOptions.device()),
+        ("device mode", pedexo.GaitOptions.device()),
     ):
         runs: dict[str, list[float]] = {"first": [], "reused": []}
         for _ in range(3):
@@ -495,7 +495,7 @@ def rocker_cases() -> list[Case]:
     loop = f"{walk.stats['loop']} loop, {walk.outcome}"
     return [
         (
-            f"simulate: 5 s, device candidate on rocker feet ({loop})",
+            f"simulate: 5 s, device mode on rocker feet ({loop})",
             lambda: pedexo.simulate(model, gait, duration=5.0),
             "",
         ),

@@ -13,7 +13,7 @@ Per age (6, 8, 11 by default) and per configuration:
   (``torque_weights=normative_torque_weights()``) and scaled to the child's mass, F_N ≤ 1.2 m g
   (the model's weight, child and exoskeleton), a no-lift-off margin of 2 m/s² and each torque
   within 1.45× the child's normative peak (``GaitOptions.device()``):
-  the candidate device mode of the feet issue.
+  the device mode (the default) of the feet issue.
 
 Printed: optimization time; peak and RMS torques and peak / normative peak (Schwartz, stance =
 first half of the cycle, swing = second half); the rigid gait's normal-force range and impact
@@ -23,7 +23,7 @@ against Table 5 ± 2 SD; contact margins; the MuJoCo walk (μ 0.6, τ 3 ms, 12 s
 steady period and step length (E_h at the pre-impact states) against the gait's; and the
 assistance share (exoskeleton up to 21.1 N·m / 144 W / 5.9 N·m cycle RMS, child the rest).
 
-With ``basins=1``, also the device candidate solved cold and warm-started from the next
+With ``basins=1``, also the device mode solved cold and warm-started from the next
 younger age's cold solution (one :class:`~pedexo.gait.problem.GaitProblem`, the same build):
 objective, peak moment / normative peak, angle RMS and iterations of both.
 
@@ -168,7 +168,7 @@ def main(argv: list[str]) -> int:
 
 
 def basins(ages: list[float]) -> None:
-    """The device candidate cold and warm-started from the next younger age's cold gait."""
+    """The device mode cold and warm-started from the next younger age's cold gait."""
     print(
         "# cold start vs warm start from the next younger age's device gait (GaitProblem, the "
         "same build): objective, peak moment / normative, angles RMS (deg), iterations"

@@ -56,7 +56,7 @@ def paper_gait(age: float = 8):
 
 @functools.cache
 def device_gait(age: float = 8):
-    """The device-mode candidate's gait (rocker feet, ``GaitOptions.device()``) of the average
+    """The device mode's gait (rocker feet, ``GaitOptions.device()``) of the average
     child of ``age`` (built once per session)."""
     from pedexo.dynamics.biped import BipedModel
     from pedexo.gait import GaitOptions, optimize_gait

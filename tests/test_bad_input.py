@@ -179,7 +179,8 @@ FEET = [
     ["--rocker-radius", "0.2"],  # a radius without rocker feet
 ]
 CASES += [("urdf feet", ["urdf", "--age", "8", *a]) for a in FEET]
-CASES += [("optimize feet", ["optimize", "--age", "8", *a]) for a in FEET[1:]]
+OPTIMIZE_FEET = [*FEET[1:4], ["--mode", "point", "--rocker-radius", "0.2"], ["--mode", "ankle"]]
+CASES += [("optimize feet", ["optimize", "--age", "8", *a]) for a in OPTIMIZE_FEET]
 CASES += [("params", ["params", *a]) for a in CHILD[:8]]
 CASES += [
     ("optimize", ["optimize", *a])
@@ -459,8 +460,13 @@ def test_a_corrupt_entry_is_named_with_its_file(files, args, words):
     [
         (["optimize", "--friction", "0"], "friction = 0 is outside the allowed range (0, 2]", ""),
         (["optimize", "--friction", "0"], "friction = 0", "design_friction"),
-        (
+        (  # device mode's own bound is not the user's: the option given is named
             ["optimize", "--min-normal-force-fraction", "2"],
+            "min_normal_force_fraction = 2 is outside the allowed range [0, 1.2]",
+            "max_normal_force_fraction = 1.2 is",
+        ),
+        (
+            ["optimize", "--mode", "point", "--min-normal-force-fraction", "2"],
             "min_normal_force_fraction = 2 is outside the allowed range [0, 1.5]",
             "max_normal_force_fraction = 1.5 is",
         ),

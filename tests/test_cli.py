@@ -125,18 +125,24 @@ def test_optimize_writes_a_gait_and_prints_results(tmp_path):
     assert 0.41 < gait.step_period < 0.54
 
 
-def test_optimize_device_takes_rocker_feet_and_the_device_options(tmp_path):
-    """``--device``: rocker feet and GaitOptions.device(), a flag given overriding it."""
-    from pedexo.gait import Gait, normative_torque_weights
+def test_optimize_device_mode_is_the_default(tmp_path):
+    """No ``--mode``: device mode, rocker feet and GaitOptions.device(), a flag given overriding
+    it; ``--mode point``: the paper's point feet and the default GaitOptions."""
+    from pedexo.gait import Gait, GaitOptions, normative_torque_weights
 
     out = tmp_path / "device.json"
-    result = run("optimize", "--device", "--max-normal-force-fraction", "1.3", "-q", "-o", str(out))
+    result = run("optimize", "--max-normal-force-fraction", "1.3", "-q", "-o", str(out))
     assert result.returncode == 0, result.stderr
     gait = Gait.load(out)
     assert gait.model.foot_radius > 0
     assert tuple(gait.options["torque_weights"]) == pytest.approx(normative_torque_weights())
     assert gait.options["max_normal_force_fraction"] == 1.3
     assert gait.options["min_liftoff_margin"] == 2.0
+    point = tmp_path / "point.json"
+    assert main(["optimize", "--mode", "point", "-q", "-o", str(point)]) == 0
+    gait = Gait.load(point)
+    assert gait.model.foot_radius == 0
+    assert GaitOptions.from_dict(gait.options) == GaitOptions()
 
 
 def test_optimize_failure_one_line_no_file(tmp_path):
@@ -265,9 +271,10 @@ def test_play_live_ctrl_c_exits_130_and_q_is_quiet(tmp_path, capsys, monkeypatch
 
 
 def test_the_actuator_limit_is_named_when_the_gait_cannot_be_met_within_it(capsys):
-    """README: under the contact-valid constraints no gait of the 8-year-old stays within the
-    actuator's 21.1 N m; the failure says the torque limit is the likely cause."""
-    assert main(["optimize", "--age", "8", "--torque-limit", "21.1", "-q"]) == 1
+    """README: under the contact-valid constraints no point-foot gait of the 8-year-old stays
+    within the actuator's 21.1 N m; the failure says the torque limit is the likely cause."""
+    argv = ["optimize", "--mode", "point", "--age", "8", "--torque-limit", "21.1", "-q"]
+    assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Infeasible_Problem_Detected" in err[0], err
     assert "torque limit of 21.1 N m is the likely cause" in err[0]

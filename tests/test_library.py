@@ -30,7 +30,7 @@ from pedexo.library_chunks import CHUNK_SIZE, features, plan_chunks, run_chunk, 
 from pedexo.library_index import CHILD_COLUMNS, COLUMNS, plan_cases, run_case
 
 SMALL = {"ages": (6, 7, 8, 9), "speeds": ("Free",), "quiet": True}
-NAMES = [f"age{a}_free_default" for a in (6, 7, 8, 9)]
+NAMES = [f"age{a}_free_device" for a in (6, 7, 8, 9)]
 TIMES = {"wall_time", "optimize_time", "stability_time"}
 ARRAYS = ("t", "q", "dq", "ddq", "u", "stance_force", "reference", "impulse")
 
@@ -128,8 +128,9 @@ def test_the_index_is_read_by_pandas(serial):
     row = frame.iloc[2]
     assert row["age"] == 8 and row["speed_group"] == "Free" and row["iterations"] > 0
     assert row["step_period_low"] < row["step_period"] < row["step_period_high"]
-    assert row["step_length_on_bound"] == "lower"  # the default gait sits on -2 SD
-    assert row["step_length"] == pytest.approx(row["step_length_low"], rel=1e-6)
+    # device mode's 8-year-old: the step length inside Table 5's band, the speed on -2 SD
+    assert row["step_length_on_bound"] == "no" and row["speed_on_bound"] == "lower"
+    assert row["speed"] == pytest.approx(row["speed_low"], rel=1e-6)
     assert row["actuator_peak_torque"] == 21.1 and row["actuator_continuous_torque"] == 5.9
     assert row["peak_torque_hip"] == max(
         row["peak_torque_stance_hip"], row["peak_torque_swing_hip"]
@@ -142,11 +143,11 @@ def test_the_index_is_read_by_pandas(serial):
 
 
 def test_the_gait_files_are_gait_save_files(serial, tmp_path):
-    path = serial.folder / serial.row("age8_free_default")["gait_file"]
-    gait = serial.gait("age8_free_default")
+    path = serial.folder / serial.row("age8_free_device")["gait_file"]
+    gait = serial.gait("age8_free_device")
     assert gait.child["age"] == 8 and gait.options["speed"] == "Free"
     assert gait.save(tmp_path / "again.json").read_bytes() == path.read_bytes()
-    assert gait.step_period == serial.row("age8_free_default")["step_period"]
+    assert gait.step_period == serial.row("age8_free_device")["step_period"]
 
 
 def test_the_library_loads_and_draws_its_figure(serial):
@@ -171,7 +172,8 @@ def test_a_dask_client_given_stays_open(failures, cluster, children, tmp_path):
 
 
 def test_a_case_with_stability_has_its_spectral_radius(serial):
-    case = plan_cases(ages=(8,), speeds=("Free",), stability=True)[0]
+    point = ({"name": "point", "mode": "point"},)  # point feet: the exact sensitivities
+    case = plan_cases(ages=(8,), speeds=("Free",), option_sets=point, stability=True)[0]
     assert case["stability"] == {"rtol": 1e-8, "atol": 1e-10, "delta": 1e-4}
     case["stability"] = {"rtol": 1e-6, "atol": 1e-8, "delta": 1e-3}  # looser: 3 s, not 8 s
     row = run_case(case)["row"]
@@ -179,7 +181,6 @@ def test_a_case_with_stability_has_its_spectral_radius(serial):
     assert row["spectral_radius"] == pytest.approx(0.872, abs=0.01)  # README: 0.87
     assert row["stability_step_period"] == pytest.approx(row["step_period"], abs=2e-3)
     assert 0 < row["stability_time"] < row["wall_time"]
-    assert row["step_period"] == pytest.approx(serial.row("age8_free_default")["step_period"])
 
 
 # -- warm starts ---------------------------------------------------------------------------------
@@ -189,19 +190,19 @@ def test_a_warm_started_case_gives_its_cold_gait(serial):
     torques to ~1e-5 N m) in fewer iterations."""
     starts = {r["case"]: r["warm_start_from"] for r in serial.rows}
     assert starts == {
-        "age6_free_default": None,
-        "age7_free_default": "age6_free_default",
-        "age8_free_default": None,
-        "age9_free_default": "age8_free_default",
+        "age6_free_device": None,
+        "age7_free_device": "age6_free_device",
+        "age8_free_device": None,
+        "age9_free_device": "age8_free_device",
     }
     case = plan_cases(ages=(9,), speeds=("Free",))[0]
     cold = run_case(case)
     assert cold["row"]["warm_start_from"] is None
-    warm = serial.row("age9_free_default")
+    warm = serial.row("age9_free_device")
     assert warm["iterations"] < cold["row"]["iterations"]
     assert warm["objective"] == pytest.approx(cold["row"]["objective"], rel=1e-8)
     assert warm["step_period"] == pytest.approx(cold["row"]["step_period"], abs=1e-8)
-    ours = _arrays(serial, "age9_free_default")
+    ours = _arrays(serial, "age9_free_device")
     theirs = {k: np.asarray(v) for k, v in json.loads(cold["gait"]).items() if k in ARRAYS}
     for name, atol in (("t", 1e-8), ("q", 1e-6), ("dq", 1e-4), ("u", 1e-3)):
         np.testing.assert_allclose(ours[name], theirs[name], atol=atol, rtol=1e-5, err_msg=name)
@@ -211,11 +212,11 @@ def test_a_resumed_chunk_starts_from_the_same_neighbour(serial, tmp_path):
     """A warm-started case computed again (its gait file changed) starts from its cached
     neighbour's gait file: the gait of the uninterrupted run, bit for bit."""
     out = shutil.copytree(serial.folder, tmp_path / "copy")
-    (out / "gaits" / "age9_free_default.json").write_text("{}")
+    (out / "gaits" / "age9_free_device.json").write_text("{}")
     again = library(out, workers=1, figure=False, **SMALL)
     assert again.computed == 1 and again.reused == 3
-    assert _comparable(again.row("age9_free_default")) == _comparable(serial.rows[3])
-    ours, theirs = _arrays(serial, "age9_free_default"), _arrays(again, "age9_free_default")
+    assert _comparable(again.row("age9_free_device")) == _comparable(serial.rows[3])
+    ours, theirs = _arrays(serial, "age9_free_device"), _arrays(again, "age9_free_device")
     for name in ARRAYS:
         np.testing.assert_array_equal(theirs[name], ours[name], name)
 
@@ -246,14 +247,14 @@ def test_the_chunks_follow_the_cases_alone(children):
 def test_work_items_hold_the_cached_neighbours(serial):
     cases = plan_cases(ages=(6, 7, 8, 9), speeds=("Free",))
     texts = {n: serial.folder.joinpath("gaits", f"{n}.json").read_text() for n in NAMES}
-    items = work(cases, {"age7_free_default"}, texts.get)
+    items = work(cases, {"age7_free_device"}, texts.get)
     assert len(items) == 1 and items[0]["run"] == [False, True]
     assert [c["name"] for c in items[0]["cases"]] == NAMES[:2]
-    assert items[0]["gaits"] == {"age6_free_default": texts["age6_free_default"]}
+    assert items[0]["gaits"] == {"age6_free_device": texts["age6_free_device"]}
     assert work(cases, set(), texts.get) == []
-    items = work(cases, {"age6_free_default", "age9_free_default"}, texts.get)
+    items = work(cases, {"age6_free_device", "age9_free_device"}, texts.get)
     assert [i["run"] for i in items] == [[True, False], [False, True]]
-    assert items[0]["gaits"] == {} and list(items[1]["gaits"]) == ["age8_free_default"]
+    assert items[0]["gaits"] == {} and list(items[1]["gaits"]) == ["age8_free_device"]
 
 
 def test_a_case_after_an_unsolved_one_starts_cold(children):
@@ -335,10 +336,10 @@ def test_a_second_run_reuses_every_case(serial):
 
 def test_a_changed_gait_file_is_computed_again(serial, tmp_path):
     out = shutil.copytree(serial.folder, tmp_path / "copy")
-    (out / "gaits" / "age6_free_default.json").write_text("{}")
+    (out / "gaits" / "age6_free_device.json").write_text("{}")
     again = library(out, workers=1, figure=False, **SMALL)
     assert again.computed == 1 and again.reused == 3
-    assert _comparable(again.row("age6_free_default")) == _comparable(serial.rows[0])
+    assert _comparable(again.row("age6_free_device")) == _comparable(serial.rows[0])
 
 
 def test_failures_are_reused_unless_retried_and_new_children_are_added(failures, children):
@@ -360,22 +361,28 @@ def test_the_key_follows_the_inputs():
     same = {"option_sets": ({"name": "other", "nodes": 16},)}  # the default value: same inputs
     assert key() == key(**same)
     assert plan_cases(ages=(8,), speeds=("free",))[0]["key"] == key()
+    point = {"name": "point", "mode": "point"}
     changed = [
         key(option_sets=({"name": "default", "nodes": 20},)),
         key(stability=True),
         key(snap_to_hole=False),
-        key(option_sets=({"name": "default", "foot": "rocker"},)),
+        key(option_sets=({"name": "default", "foot": "point"},)),
+        key(option_sets=(point,)),
+        key(option_sets=({"name": "paper", "mode": "paper"},)),
         plan_cases(ages=(8.5,), speeds=("Free",))[0]["key"],
         plan_cases(ages=(8,), speeds=("Fast",))[0]["key"],
     ]
-    assert len({key(), *changed}) == 7
-    # point feet, named or not, add nothing to the inputs: the keys of older libraries stand
-    assert key(option_sets=({"name": "default", "foot": "point"},)) == key()
-    assert "foot" not in plan_cases(ages=(8,), speeds=("Free",))[0]["options"]
+    assert len({key(), *changed}) == 9
+    # the mode's own foot, named or not, is the same input; point feet add nothing to the
+    # inputs, so that the keys of libraries made before device mode was the default stand
+    assert key(option_sets=({"name": "d", "mode": "device", "foot": "rocker"},)) == key()
+    assert key(option_sets=({**point, "foot": "point"},)) == key(option_sets=(point,))
+    assert "foot" not in plan_cases(ages=(8,), speeds=("Free",), option_sets=(point,))[0]["options"]
+    assert key(option_sets=(library_module.device_option_set(),)) == key()
 
 
 def test_a_device_option_set_solves_on_rocker_feet(tmp_path):
-    """``device_option_set()`` (``pedexo library --device``): rocker feet and the device
+    """``device_option_set()`` (the default of ``pedexo library``): rocker feet and the device
     options; the second case starts from the first, and both are the optimizer's gaits."""
     result = library(
         tmp_path / "lib",
@@ -419,7 +426,7 @@ def test_the_plan_crosses_children_speeds_and_option_sets(children):
     }
     assert len(plan_cases()) == 6 * 5  # the default: ages 6-11, every speed group
     given = plan_cases(children=[{"height": "1.3", "mass": 29.5, "age": np.float64(7.5)}])[0]
-    assert given["child"] == cases[5]["child"] and given["name"] == "row1_very-slow_default"
+    assert given["child"] == cases[5]["child"] and given["name"] == "row1_very-slow_device"
     whole = plan_cases(children=[{"height": 1.3, "mass": 30}])[0]["child"]["mass"]
     assert isinstance(whole, float) and whole == 30  # 30 and 30.0: the same key
     same = plan_cases(children=children, speeds=("Very Slow",), option_sets=({"name": "z"},))
@@ -506,7 +513,8 @@ def _has_library_command() -> bool:
 
 @pytest.mark.skipif(not _has_library_command(), reason="'pedexo library' is not wired yet")
 def test_the_command_line(tmp_path, capsys):
-    from pedexo.cli import main
+    from pedexo.cli import build_parser, main
+    from pedexo.cli_library import _option_sets
 
     (tmp_path / "kids.csv").write_text("id,height,mass\nbad,tall,29\n")
     (tmp_path / "sets.toml").write_text(
@@ -527,9 +535,16 @@ def test_the_command_line(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["options"]["speeds"] == list(pedexo.SPEEDS)
     assert not (tmp_path / "lib2").exists() and not (tmp_path / "lib").exists()
     assert not (tmp_path / "all" / ".lock").exists()  # a finished library keeps no lock
-    both = ["library", str(tmp_path / "lib3"), "--device", "--option-sets"]
-    assert main([*both, str(tmp_path / "sets.toml"), "-q"]) == 2
-    assert "--device" in capsys.readouterr().err and not (tmp_path / "lib3").exists()
+    # --mode: the mode of the sets that name none, and of the one set without --option-sets
+    parser = build_parser()
+    (tmp_path / "modes.toml").write_text(
+        '[[option_sets]]\nname = "a"\n\n[[option_sets]]\nname = "b"\nmode = "paper"\n'
+    )
+    sets = ["library", "x", "--option-sets", str(tmp_path / "modes.toml"), "--nodes", "20"]
+    args = parser.parse_args([*sets, "--mode", "point"])
+    assert [(s["mode"], s["nodes"]) for s in _option_sets(args)] == [("point", 20), ("paper", 20)]
+    (default,) = _option_sets(parser.parse_args(["library", "x"]))
+    assert (default["name"], default["mode"]) == ("device", "device")
 
 
 def test_an_unreachable_scheduler_is_one_line_before_any_file(tmp_path, capsys, monkeypatch):

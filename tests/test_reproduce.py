@@ -10,7 +10,7 @@ import pytest
 
 import pedexo
 from pedexo.reproduce import PAPER, reproduce
-from pedexo.reproduce_modes import mujoco_walk, paper_mode
+from pedexo.reproduce_modes import DEVICE_MUJOCO_DURATION, mujoco_walk, paper_mode
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +22,8 @@ def run(tmp_path_factory):
 
 def test_every_result_file_is_written(run):
     result, lines = run
-    keys = ("urdf", "gait", "simulation", "gait_paper", "sim_paper", "stability", "html")
-    keys += ("normative", "normative_paper")
+    keys = ("urdf", "urdf_point", "gait", "simulation", "gait_paper", "sim_paper", "stability")
+    keys += ("html", "normative", "normative_paper", "mujoco_paper")
     for key in (*keys, "mujoco", "summary"):
         assert result.files[key].is_file() and result.files[key].stat().st_size > 0, key
     assert any(line.startswith("[6/6]") for line in lines)
@@ -80,14 +80,21 @@ def test_reproduced_tables_agree_with_the_paper(run):
 
 
 def test_paper_mode_is_reported_honestly(run):
-    """The paper's setting walks only if nobody looks at the contact; pedexo's default walks with
-    every check on, and in MuJoCo."""
+    """The paper's setting walks only if nobody looks at the contact; pedexo's default, device
+    mode (rocker feet, GaitOptions.device(): the child's torques and ground forces), walks
+    with every check on, and 20 steps in MuJoCo."""
     result, _ = run
     paper, default = result.paper, result.default
+    assert paper.gait.model.foot_radius == 0 and default.gait.model.foot_radius > 0
+    assert pedexo.GaitOptions.from_dict(default.gait.options) == pedexo.GaitOptions.device()
     assert paper.simulation.completed and not paper.checked.completed
     assert paper.simulation.contact_margins()["min_normal_force"] < 0  # the ground pulls
     assert default.checked.completed and default.gait.contact_valid()
     assert default.mujoco is not None and default.mujoco.completed
+    assert len(default.mujoco.step_periods) >= 20
+    comparison = pedexo.compare_to_normative(default.gait)
+    joints = ("stance hip", "stance knee", "swing hip", "swing knee")
+    assert max(comparison.row("moment", j).peak_ratio for j in joints) <= 1.5
     row = next(line for line in result.table.splitlines() if line.startswith("contact-valid"))
     assert row.split()[1:3] == ["NO", "yes"]
 
@@ -111,7 +118,9 @@ def test_paper_mode_from_the_worker_process_is_this_process_result(run):
             assert np.array_equal(getattr(a, name), getattr(b, name)), (walk, name)
     assert np.array_equal(here.stability.eigenvalues, there.stability.eigenvalues)
     default = result.default
-    walk, _ = mujoco_walk(model, default.gait, pedexo.FeedforwardPD(default.gait))
+    rocker = pedexo.BipedModel.from_urdf(pedexo.build_urdf(child, fit, foot="rocker"))
+    law = pedexo.FeedforwardPD(default.gait)
+    walk, _ = mujoco_walk(rocker, default.gait, law, DEVICE_MUJOCO_DURATION)
     for name in ("t", "q", "dq", "u", "stance_force"):
         assert np.array_equal(getattr(walk, name), getattr(default.mujoco, name)), name
     order = [
@@ -120,9 +129,9 @@ def test_paper_mode_from_the_worker_process_is_this_process_result(run):
     assert order == sorted(order)
 
 
-def test_device_candidate_is_a_third_column(tmp_path):
-    """``reproduce(device=True)``: the device-mode candidate (rocker feet, GaitOptions.device())
-    beside the two modes, its files written, and its figures those of its own gait file."""
+def test_point_feet_is_a_third_column(tmp_path):
+    """``reproduce(point_feet=True)``: the contact-valid gait on the paper's point feet beside
+    the two modes, its files written, and its figures those of its own gait file."""
     lines: list[str] = []
     result = reproduce(
         8,
@@ -132,28 +141,32 @@ def test_device_candidate_is_a_third_column(tmp_path):
         plots=False,
         stability=False,
         mujoco=False,
-        device=True,
+        point_feet=True,
     )
-    header = next(line for line in result.table.splitlines() if line.startswith("quantity"))
-    assert header.split("  ")[0] == "quantity" and "pedexo device (candidate)" in header
-    device = pedexo.Gait.load(result.files["gait_device"])
-    assert device.model.foot_radius > 0
-    assert device.options["torque_weights"] == pytest.approx(pedexo.normative_torque_weights())
-    figures = result.summary["device"]["figures"]
-    comparison = pedexo.compare_to_normative(device)
-    joints = ("stance hip", "stance knee", "swing hip", "swing knee")
-    row = next(line for line in result.table.splitlines() if "normative, stance knee" in line)
+    table = result.table.splitlines()
+    header = next(line for line in table if line.startswith("quantity"))
+    assert header.split("  ")[0] == "quantity" and "pedexo point feet" in header
+    point = pedexo.Gait.load(result.files["gait_point"])
+    assert point.model.foot_radius == 0
+    assert point.options["max_moment_ratio"] is None  # the default GaitOptions
+    assert result.default.gait.model.foot_radius > 0
+    figures = result.summary["point_feet"]["figures"]
+    comparison = pedexo.compare_to_normative(point)
+    row = next(line for line in table if "normative, stance knee" in line)
     assert f"{comparison.row('moment', 'stance knee').peak_ratio:.4g}" in row
-    assert max(comparison.row("moment", j).peak_ratio for j in joints) <= 1.5
     assert figures["contact_valid"] and figures["checked_outcome"] == "completed"
     assert figures["spectral_radius"] is None  # stability=False
-    assert (tmp_path / "out" / "normative8_device.csv").is_file()
+    assert (tmp_path / "out" / "normative8_point.csv").is_file()
     # the actuator note names the modes over the rating when the modes disagree
-    knee = next(line for line in result.table.splitlines() if "peak torque, stance knee" in line)
-    assert device.peak_torques()[1] <= 21.1 and knee.endswith("peak 21.1: paper mode, default")
+    knee = next(line for line in table if "peak torque, stance knee" in line)
+    device = result.default.gait
+    assert device.peak_torques()[1] <= 21.1 < point.peak_torques()[1]
+    assert knee.endswith("peak 21.1: paper mode, point feet")
     # the bound note names the modes each part is true of: the device's step is inside the
-    # length band, paper mode's and the default's at its lower bound
-    steps = next(line for line in result.table.splitlines() if "optimized step length" in line)
+    # length band, paper mode's and the point feet's at its lower bound
+    steps = next(line for line in table if "optimized step length" in line)
     assert device.bounds["step_length"][0] < device.step_length
-    assert "speed at its lower bound (device)" in steps
-    assert "step length at its lower bound, speed at its lower bound (paper mode, default)" in steps
+    assert "speed at its lower bound (default)" in steps
+    assert (
+        "step length at its lower bound, speed at its lower bound (paper mode, point feet)" in steps
+    )

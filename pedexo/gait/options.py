@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,7 +14,7 @@ from ..conventions import DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError
 from .budget import normative_peaks, normative_torque_weights
 
-__all__ = ["DEVICE_REFERENCE_MASS", "METHODS", "GaitOptions"]
+__all__ = ["DEVICE_REFERENCE_MASS", "METHODS", "MODES", "MODE_FEET", "GaitOptions"]
 
 METHODS = ("hermite-simpson", "trapezoidal", "radau")
 """The collocation schemes of :mod:`pedexo.gait.collocation`."""
@@ -21,6 +22,16 @@ METHODS = ("hermite-simpson", "trapezoidal", "radau")
 DEVICE_REFERENCE_MASS = 31.6
 """[kg] The 8-year-old of Table 1 (the paper's census means), on whom ρ and the device mode's
 torque weights were set: :meth:`GaitOptions.device`'s ``torque_reference_mass``."""
+
+MODES = ("device", "point", "paper")
+"""The design modes, each a foot (:data:`MODE_FEET`) and its options
+(:meth:`GaitOptions.for_mode`): ``device``, the default of the design commands (``optimize``,
+``library``): rocker feet and :meth:`GaitOptions.device`, a child's torques and ground forces;
+``point``: point feet and the default :class:`GaitOptions` (the contact-valid point-foot gait);
+``paper``: point feet and :meth:`GaitOptions.paper` (the paper's setting)."""
+
+MODE_FEET = {"device": "rocker", "point": "point", "paper": "point"}
+"""The foot of each mode (``BipedModel.from_child(..., foot=MODE_FEET[mode])``)."""
 
 
 @dataclass(frozen=True)
@@ -139,9 +150,12 @@ class GaitOptions:
     tol: float = 1e-8
     verbose: bool = False
 
-    def validated(self) -> GaitOptions:
+    def validated(self, defaults: Mapping[str, Any] | None = None) -> GaitOptions:
         """Self, or an error naming the first bad option (every number finite, every bound
-        pair ordered, physical bounds positive, flags true or false)."""
+        pair ordered, physical bounds positive, flags true or false). ``defaults``: the values
+        the user did not choose (default: the dataclass's); when a pair of options disagrees,
+        the error names the one changed from them."""
+        defaults = _DEFAULTS if defaults is None else {**_DEFAULTS, **defaults}
         if self.method not in METHODS:
             raise InvalidInputError("method", self.method, f"one of {METHODS}")
         if self.mesh not in ("cosine", "uniform"):
@@ -152,8 +166,8 @@ class GaitOptions:
         _check_integer("nodes", self.nodes, 4, 400)
         _check_numbers("weights", self.weights, 4, 0.0, 1e6, "")
         _check_numbers("torque_weights", self.torque_weights, 4, 0.0, 1e6, "")
-        self._check_friction()
-        self._check_normal_force_fractions()
+        self._check_friction(defaults)
+        self._check_normal_force_fractions(defaults)
         if self.max_touchdown_velocity is not None:
             _check_numbers(
                 "max_touchdown_velocity", self.max_touchdown_velocity, 2, 0.0, 10.0, "m/s"
@@ -217,7 +231,7 @@ class GaitOptions:
             raise InvalidInputError("mass", mass, "the child's mass for torque_reference_mass")
         return float((self.torque_reference_mass / mass) ** 2)
 
-    def _check_friction(self) -> None:
+    def _check_friction(self, defaults: Mapping[str, Any]) -> None:
         """The ground's μ, and the NLP's μ_d at most μ (the one changed from its default is
         named when they disagree)."""
         OutOfRangeError.check("friction", self.friction, 0.0, 2.0, "", low_open=True)
@@ -226,7 +240,7 @@ class GaitOptions:
             return
         OutOfRangeError.check("design_friction", design, 0.0, 2.0, "", low_open=True)
         if design > self.friction:
-            if design == _DEFAULTS["design_friction"] and self.friction != _DEFAULTS["friction"]:
+            if design == defaults["design_friction"] and self.friction != defaults["friction"]:
                 raise OutOfRangeError(
                     "friction",
                     self.friction,
@@ -245,7 +259,7 @@ class GaitOptions:
                 low_open=True,
             )
 
-    def _check_normal_force_fractions(self) -> None:
+    def _check_normal_force_fractions(self, defaults: Mapping[str, Any]) -> None:
         """Both fractions in range and ordered (the one changed from its default is named
         when they are not)."""
         low, high = self.min_normal_force_fraction, self.max_normal_force_fraction
@@ -255,8 +269,8 @@ class GaitOptions:
         OutOfRangeError.check("max_normal_force_fraction", high, 0.0, 10.0, "")
         if low > high:
             if (
-                high == _DEFAULTS["max_normal_force_fraction"]
-                and low != _DEFAULTS["min_normal_force_fraction"]
+                high == defaults["max_normal_force_fraction"]
+                and low != defaults["min_normal_force_fraction"]
             ):
                 raise OutOfRangeError(
                     "min_normal_force_fraction",
@@ -287,11 +301,11 @@ class GaitOptions:
             "max_touchdown_velocity": None,
             "min_liftoff_margin": None,
         }
-        return cls.from_overrides({**paper, **overrides})
+        return cls.from_overrides(overrides, paper)
 
     @classmethod
     def device(cls, **overrides: Any) -> GaitOptions:
-        """The options of the device-mode candidate (the feet issue; use with rocker feet,
+        """The options of device mode, the default mode (the feet issue; use with rocker feet,
         ``BipedModel.from_child(child, foot="rocker")``): the torque term weighted by the
         normative peak moments (:func:`~pedexo.gait.budget.normative_torque_weights`), the
         stance normal force at most 1.2 m g (m the model's mass, child and exoskeleton), and a
@@ -310,7 +324,19 @@ class GaitOptions:
             "max_moment_ratio": 1.45,
             "torque_reference_mass": DEVICE_REFERENCE_MASS,
         }
-        return cls.from_overrides({**device, **overrides})
+        return cls.from_overrides(overrides, device)
+
+    @classmethod
+    def for_mode(cls, mode: str, **overrides: Any) -> GaitOptions:
+        """The options of a design mode of :data:`MODES` with ``overrides`` applied, validated
+        (use with the mode's foot, :data:`MODE_FEET`)."""
+        if mode == "device":
+            return cls.device(**overrides)
+        if mode == "paper":
+            return cls.paper(**overrides)
+        if mode == "point":
+            return cls.from_overrides(overrides)
+        raise InvalidInputError("mode", mode, f"one of {', '.join(MODES)}")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> GaitOptions:
@@ -322,12 +348,16 @@ class GaitOptions:
         return cls(**values)
 
     @classmethod
-    def from_overrides(cls, overrides: dict[str, Any]) -> GaitOptions:
-        """Defaults with ``overrides`` applied, validated; an unknown name is an error."""
-        unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
+    def from_overrides(
+        cls, overrides: Mapping[str, Any], base: Mapping[str, Any] | None = None
+    ) -> GaitOptions:
+        """Defaults, with ``base`` (a mode's values) and then ``overrides`` applied, validated;
+        an unknown name is an error, and a pair that disagrees names the override."""
+        base = dict(base or {})
+        unknown = (set(overrides) | set(base)) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise InvalidInputError("option", sorted(unknown)[0], "a field of GaitOptions")
-        return cls(**overrides).validated()
+        return cls(**{**base, **overrides}).validated(base)
 
 
 _DEFAULTS: dict[str, Any] = {f.name: f.default for f in dataclasses.fields(GaitOptions)}

@@ -1,4 +1,4 @@
-"""The device-mode candidate (``GaitOptions.device()`` on rocker feet, the feet issue): the
+"""Device mode, the default (``GaitOptions.device()`` on rocker feet, the feet issue): the
 8-year-old's gait against the issue's targets for moments and ground force (Schwartz 2008 scaled
 to the child's mass), contact-valid, and the same gait walked in MuJoCo on the same URDF."""
 

@@ -120,7 +120,7 @@ def test_actuator_options_agree(gait):
 
 @pytest.mark.parametrize("sampled", [False, True], ids=["continuous", "1 kHz hold"])
 def test_rocker_walk_agrees_with_the_python_loop(sampled):
-    """Rocker feet (the device-mode candidate): the rolling constraint written as the hip's
+    """Rocker feet (device mode): the rolling constraint written as the hip's
     position over the arc's centre, against PinnedDynamics' KKT system with the rolling
     constraint in the Python loop."""
     gait = device_gait(8)
