@@ -72,7 +72,8 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
         parents=common,
         help="optimize the gaits of a population of children (a gait library)",
         description="Gaits for children x speed groups x option sets into a folder: gaits/, "
-        "index.csv, library.png; resumable (cases already done are reused).",
+        "index.csv, library.png; resumable (cases already done are reused). Each case gets at "
+        "most 150 IPOPT iterations unless --max-iter or its option set says otherwise.",
     )
     p.add_argument("out", help="library folder: new, empty, or a library to resume or extend")
     p.add_argument(

@@ -107,11 +107,9 @@ __all__ = [
 
 def device_option_set(**overrides: Any) -> dict[str, Any]:
     """The option set of device mode, the default: rocker feet and ``GaitOptions.device()``
-    (``overrides``: GaitOptions fields that replace its values), named ``device``, with every
-    value spelled out."""
-    options = dataclasses.asdict(GaitOptions.device(**overrides))
-    options.pop("verbose")
-    return {"name": "device", "mode": "device", "foot": "rocker", **options}
+    (``overrides``: GaitOptions fields that replace its values), named ``device``."""
+    GaitOptions.device(**overrides)  # a bad override fails here
+    return {"name": "device", "mode": "device", "foot": "rocker", **overrides}
 
 
 STATUSES = ("ok", "failed", "invalid", "error", "pending")
@@ -133,7 +131,8 @@ class LibraryOptions:
             of :data:`~pedexo.gait.MODES`, default ``"device"``), a ``foot`` (``"point"`` or
             ``"rocker"``, default the mode's) and :class:`GaitOptions` overrides of the mode's
             options, e.g. ``{"name": "limited", "torque_limit": 21.1}`` (default one set,
-            ``device``: device mode, :func:`device_option_set`).
+            ``device``: device mode, :func:`device_option_set`). A set that names no
+            ``max_iter`` gets :data:`~pedexo.library_index.LIBRARY_MAX_ITER`.
         snap_to_hole: the fitted thigh length on the nearest hole (see ``fit_exoskeleton``).
         stability: also run the Poincaré analysis of every gait (≈ 1 s per case).
         workers: processes of the local pool (default: every CPU); 1: serial, in this process.

@@ -42,6 +42,7 @@ __all__ = [
     "COLUMNS",
     "DEFAULT_OPTION_SET",
     "FEET",
+    "LIBRARY_MAX_ITER",
     "NAME",
     "blank_row",
     "case_key",
@@ -258,12 +259,19 @@ FEET = ("point", "rocker")
 DEFAULT_OPTION_SET: dict[str, Any] = {"name": "device", "mode": "device"}
 """The option set of a library that names none: device mode (:data:`pedexo.gait.MODES`)."""
 
+LIBRARY_MAX_ITER = 150
+"""IPOPT's iteration budget of a library case whose option set names no ``max_iter`` (one
+``pedexo optimize`` keeps GaitOptions' 500). In the library of ages 6-11 x the five speed groups
+every case that solves needs at most 100 iterations in device mode (31 on point feet, 38 in
+paper mode); the 11 device cases that fail there (the fast groups) fail the same at 150 as at
+500, in 2-8 s instead of 10-66 s each, so the library takes 29 s on 2 cores instead of 172 s."""
+
 
 def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]:
     """The ``foot`` of an option set and its validated :class:`GaitOptions`: its ``mode``
     (one of :data:`MODES`, default ``"device"``) with its other keys but ``name`` and
-    ``foot`` as overrides; the foot is the mode's unless it names one. An error names the
-    first bad key."""
+    ``foot`` as overrides, and ``max_iter`` :data:`LIBRARY_MAX_ITER` unless it names one; the
+    foot is the mode's unless it names one. An error names the first bad key."""
     mode = option_set.get("mode", "device")
     if mode not in MODES:
         raise InvalidInputError("option set mode", mode, f"one of {', '.join(MODES)}")
@@ -271,6 +279,7 @@ def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]
     if foot not in FEET:
         raise InvalidInputError("option set foot", foot, f"one of {FEET}")
     overrides = {k: v for k, v in option_set.items() if k not in ("name", "mode", "foot")}
+    overrides.setdefault("max_iter", LIBRARY_MAX_ITER)
     return str(foot), GaitOptions.for_mode(mode, **overrides)
 
 

@@ -6,7 +6,8 @@ cases and the statuses, and checks that every engine gives the serial rows. The 
 average is printed too: other processes on the cores slow every engine down.
 
 Run: ``.venv/bin/python scripts/library_bench.py [engines=serial,pool,dask] [ages=6,7,...]
-[speeds=all|Free,...]`` (the issue's target: <= 30 s for the 30 gaits on 2 cores).
+[speeds=all|Free,...] [mode=device|point|paper]`` (the issue's target: <= 30 s for the 30 gaits
+on 2 cores; ``mode``: the one option set's, default device, the library's default).
 """
 
 from __future__ import annotations
@@ -54,14 +55,17 @@ def main(argv: list[str]) -> int:
     engines = args.get("engines", "serial,pool,dask").split(",")
     ages = tuple(float(a) for a in args.get("ages", "6,7,8,9,10,11").split(","))
     speeds = pedexo.SPEEDS if args.get("speeds", "all") == "all" else args["speeds"].split(",")
+    mode = args.get("mode", "device")
     cases = len(ages) * len(speeds)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     print(
-        f"{cases} gaits ({len(ages)} ages x {len(speeds)} speeds) on {os.cpu_count()} CPUs; "
+        f"{cases} gaits ({len(ages)} ages x {len(speeds)} speeds, {mode} mode) on "
+        f"{os.cpu_count()} CPUs; "
         f"load average {load}"
     )
     print(f"{'engine':>8s} {'wall [s]':>8s} {'median':>8s} {'sum':>8s} {'x':>6s}  statuses")
-    options = {"ages": ages, "speeds": tuple(speeds), "quiet": True}
+    option_sets = ({"name": mode, "mode": mode},)
+    options = {"ages": ages, "speeds": tuple(speeds), "option_sets": option_sets, "quiet": True}
     serial = None
     with tempfile.TemporaryDirectory(prefix="library_bench.") as root:
         for engine in engines:
