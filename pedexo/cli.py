@@ -40,8 +40,11 @@ from .cli_common import (
 )
 from .cli_library import add_library_command
 from .cli_normative import (
+    add_assistance_arguments,
     add_normative_command,
     add_normative_outputs,
+    assistance_of,
+    check_assistance_arguments,
     check_normative_outputs,
     write_normative,
 )
@@ -231,6 +234,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     out = Output(args)
     target = _output_path(args.output, text=True, suffix=".json")
     check_normative_outputs(args)
+    check_assistance_arguments(args)
     file_values = read_options_file(args.options, "gait") if args.options else {}
     options = options_from(args, GaitOptions, file_values)
     if args.verbose:
@@ -250,12 +254,14 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         out.say(f"{iteration:4d}  {objective:12.6g}  {violation:13.3e}")
 
     gait = optimize_gait(model, child, args.speed, fit=fit, progress=progress, options=chosen)
+    share = assistance_of(gait, args)
     if target == "-":
         sys.stdout.write(json.dumps(jsonable(gait.to_dict()), indent=1, allow_nan=False) + "\n")
-        out.say(gait_results_table(gait))
+        out.say(gait_results_table(gait, share))
         write_normative(gait, args, out)
         return 0
-    out.result(gait_results_table(gait), gait.summary())
+    summary = gait.summary() | ({"assistance": share.to_dict()} if share is not None else {})
+    out.result(gait_results_table(gait, share), summary)
     if target is not None:
         gait.save(target)
         out.say(f"wrote {target}")
@@ -438,6 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     with_json(p)
     p.add_argument("-o", "--output", help="gait file to write (JSON; '-': standard output)")
     add_normative_outputs(p)
+    add_assistance_arguments(p)
     p.set_defaults(run=_cmd_optimize)
 
     p = sub.add_parser(

@@ -11,12 +11,24 @@ from typing import Any
 
 from ._files import check_output_path
 from .cli_common import Output, number, with_json
-from .errors import InvalidInputError
-from .gait import Gait, NormativeComparison, NormativeOptions, compare_to_normative
+from .cli_options import number as finite_or_text
+from .cli_options import optional_number
+from .errors import InvalidInputError, OutOfRangeError
+from .gait import (
+    Assistance,
+    Gait,
+    NormativeComparison,
+    NormativeOptions,
+    assistance,
+    compare_to_normative,
+)
 
 __all__ = [
+    "add_assistance_arguments",
     "add_normative_command",
     "add_normative_outputs",
+    "assistance_of",
+    "check_assistance_arguments",
     "check_normative_outputs",
     "write_normative",
 ]
@@ -70,6 +82,42 @@ def add_normative_outputs(parser: argparse.ArgumentParser) -> None:
         help="write its table against Schwartz 2008 (.csv; .json with the curves)",
     )
     group.add_argument("--normative-plot", metavar="PNG", help="write its figure (.png)")
+
+
+def add_assistance_arguments(parser: argparse.ArgumentParser) -> None:
+    """The flags of the exoskeleton's and the child's shares (:func:`pedexo.gait.assistance`)."""
+    group = parser.add_argument_group("the exoskeleton's and the child's shares of the torques")
+    group.add_argument(
+        "--assist-fraction",
+        type=finite_or_text,
+        default=1.0,
+        metavar="F",
+        help="the share of each joint torque the exoskeleton supplies, within its motors, 0-1 "
+        "(default 1: all it can); the child supplies the rest",
+    )
+    group.add_argument(
+        "--child-capacity",
+        type=optional_number,
+        default=None,
+        metavar="C|none",
+        help="the fraction of the child's normative peak moment the child can supply at each "
+        "joint (set by the clinician); the report names the shortfall beyond it (default none)",
+    )
+
+
+def assistance_of(gait: Gait, args: argparse.Namespace) -> Assistance | None:
+    """The shares of ``gait``'s torques under the flags of :func:`add_assistance_arguments`
+    (None when the gait records no child's mass)."""
+    if gait.child.get("mass") is None:
+        return None
+    return assistance(gait, fraction=args.assist_fraction, child_capacity=args.child_capacity)
+
+
+def check_assistance_arguments(args: argparse.Namespace) -> None:
+    """Refuse a bad ``--assist-fraction`` or ``--child-capacity`` before any work."""
+    OutOfRangeError.check("assistance fraction", args.assist_fraction, 0.0, 1.0, "")
+    if args.child_capacity is not None:
+        OutOfRangeError.check("child capacity", args.child_capacity, 0.0, 10.0, "")
 
 
 def _cmd_normative(args: argparse.Namespace) -> int:

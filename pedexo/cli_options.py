@@ -34,6 +34,7 @@ __all__ = [
     "add_mode_argument",
     "field_help",
     "number",
+    "optional_number",
     "options_from",
     "read_options_file",
 ]
@@ -91,7 +92,8 @@ def _integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
 
 
-def _optional_number(text: str) -> float | None:
+def optional_number(text: str) -> float | None:
+    """A flag's number (:func:`number`), or ``None`` for ``none`` or ``off``."""
     return None if text.lower() in ("none", "off") else number(text)
 
 
@@ -119,7 +121,7 @@ def add_dataclass_flags(
         elif isinstance(default, int) and not isinstance(default, bool):
             group.add_argument(flag, type=_integer, metavar="N", **common)
         elif "float" in hint and ("None" in hint or "bool" in hint):
-            group.add_argument(flag, type=_optional_number, metavar="X|none", **common)
+            group.add_argument(flag, type=optional_number, metavar="X|none", **common)
         elif "int" in hint and "None" in hint:
             group.add_argument(flag, type=_integer, metavar="N", **common)
         elif "float" in hint:

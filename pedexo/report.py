@@ -6,6 +6,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from ._tables import format_table
 from .conventions import ACTUATED_LABELS as JOINTS
 from .fitting import (
@@ -16,11 +18,12 @@ from .fitting import (
     combined_links,
     exoskeleton_components,
 )
-from .gait import Gait
+from .gait import Assistance, Gait, assistance
 from .paper import PAPER
 
 __all__ = [
     "JOINTS",
+    "assistance_rows",
     "continuous_rating_note",
     "format_table",
     "gait_results_table",
@@ -96,9 +99,11 @@ def is_paper_child(child: dict[str, Any]) -> bool:
     return child.get("age") == 8 and bool(child.get("from_census", False))
 
 
-def gait_results_table(gait: Gait) -> str:
+def gait_results_table(gait: Gait, share: Assistance | None = None) -> str:
     """An optimized gait's figures beside the child's Table 5 bounds and the actuator ratings
-    (and the paper's Section 6, for the paper's 8-year-old)."""
+    (and the paper's Section 6, for the paper's 8-year-old), with the exoskeleton's and the
+    child's shares of its torques (``share``; default :func:`~pedexo.gait.assistance` of the
+    gait, when it records the child's mass)."""
     t5 = gait.bounds.get("table5", {})
     n_sd = gait.options.get("n_sd", 2.0)
     paper_period = PAPER["optimized_period"] if is_paper_child(gait.child) else None
@@ -178,6 +183,10 @@ def gait_results_table(gait: Gait) -> str:
             f"build {gait.stats.get('build_time', 0):.2f} s",
         ],
     ]
+    if share is None and gait.child.get("mass") is not None:
+        share = assistance(gait)
+    if share is not None:
+        rows += assistance_rows(share)
     active = gait.stats.get("active_constraints", {})
     if active:
         rows.append(
@@ -194,6 +203,60 @@ def gait_results_table(gait: Gait) -> str:
         f"Optimized gait (paper: Section 6{', 8-year-old' if paper_period else ''}; blank: not "
         "reported)",
     )
+
+
+def assistance_rows(share: Assistance) -> list[list[object]]:
+    """The rows (quantity, value, paper, note) of the exoskeleton's and the child's shares of
+    a gait's torques, per joint."""
+    b = share.budget
+    asked = f"{share.fraction:g} of each torque" if share.fraction < 1 else "each torque"
+    rows: list[list[object]] = []
+    for i, name in enumerate(JOINTS):
+        power = f"; power {share.exo_power_peak[i]:.0f} W" + (
+            f" (motor {b.power:g})" if b.power is not None else ""
+        )
+        rows.append(
+            [
+                f"exoskeleton supplies, {name}: peak (N m)",
+                float(share.exo_peak[i]),
+                None,
+                f"{asked} within the motor: of {share.torque_peak[i]:.3g}{power}",
+            ]
+        )
+    for i, name in enumerate(JOINTS):
+        note = f"{share.child_peak[i]:.3g} N m of the normative {share.normative_peak[i]:.3g}"
+        if share.child_capacity is not None:
+            capacity = share.child_capacity
+            short = share.shortfall[i]
+            note += (
+                f"; SHORT by {short:.3g} N m of the capacity {capacity:g}"
+                if short > 0
+                else f"; within the capacity {capacity:g}"
+            )
+        rows.append(
+            [f"child supplies, {name}: peak / normative", float(share.child_ratio[i]), None, note]
+        )
+    rms = share.exo_cycle_rms
+    continuous = f"continuous {b.continuous:g}" if b.continuous is not None else ""
+    rows.append(
+        [
+            "exoskeleton cycle RMS, hip / knee motor (N m)",
+            f"{rms[0]:.3g} / {rms[1]:.3g}",
+            None,
+            continuous,
+        ]
+    )
+    speed = share.joint_speed_peak
+    limit = f"no-load {b.speed:.3g} rad/s" if b.speed is not None else ""
+    rows.append(
+        [
+            "peak joint speed (rad/s)",
+            float(np.max(speed)),
+            None,
+            f"{'within' if share.within_speed else 'EXCEEDS'} {limit}".strip(),
+        ]
+    )
+    return rows
 
 
 def _bound_note(value: float, low: float, high: float) -> str:

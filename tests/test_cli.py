@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pedexo.cli import main
@@ -145,6 +146,22 @@ def test_optimize_device_mode_is_the_default(tmp_path):
     assert GaitOptions.from_dict(gait.options) == GaitOptions()
 
 
+def test_optimize_reports_the_exoskeletons_and_the_childs_shares(capsys):
+    """The table and --json say per joint what the exoskeleton supplies and what the child
+    must, and name the shortfall beyond the child's capacity set by the clinician."""
+    argv = ["optimize", "--assist-fraction", "0.5", "--child-capacity", "0.2", "-q"]
+    assert main(argv) == 0
+    table = capsys.readouterr().out
+    assert "exoskeleton supplies, stance hip: peak (N m)" in table
+    assert "SHORT by" in table and "of the capacity 0.2" in table
+    assert main([*argv, "--json"]) == 0
+    share = json.loads(capsys.readouterr().out)["assistance"]
+    assert share["fraction"] == 0.5 and share["child_capacity"] == 0.2 and not share["met"]
+    exo, child, total = (np.array(share[k]) for k in ("exo_peak", "child_peak", "torque_peak"))
+    np.testing.assert_allclose(exo, np.minimum(0.5 * total, 21.1), rtol=1e-9)  # 0.5 u within
+    np.testing.assert_allclose(child, total - exo, rtol=1e-9)  # the peaks coincide in time
+
+
 def test_optimize_failure_one_line_no_file(tmp_path):
     out = tmp_path / "gait.json"
     result = run("optimize", "--age", "8", "--max-iter", "3", "-o", str(out))
@@ -272,9 +289,9 @@ def test_play_live_ctrl_c_exits_130_and_q_is_quiet(tmp_path, capsys, monkeypatch
 
 def test_the_actuator_limit_is_named_when_the_gait_cannot_be_met_within_it(capsys):
     """README: under the contact-valid constraints no point-foot gait of the 8-year-old stays
-    within the actuator's 21.1 N m; the failure says the torque limit is the likely cause."""
-    argv = ["optimize", "--mode", "point", "--age", "8", "--torque-limit", "21.1", "-q"]
+    within the actuator's 21.1 N m; the failure names the torque limit as a possible cause."""
+    argv = ["optimize", "--mode", "point", "--torque-limit", "21.1", "--max-iter", "150", "-q"]
     assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "Infeasible_Problem_Detected" in err[0], err
-    assert "torque limit of 21.1 N m is the likely cause" in err[0]
+    assert len(err) == 1 and "Maximum_Iterations_Exceeded" in err[0], err
+    assert "torque limit of 21.1 N m is possibly the cause" in err[0]

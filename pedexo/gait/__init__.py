@@ -19,7 +19,7 @@ Input: a :class:`~pedexo.BipedModel` and a :class:`~pedexo.Child`. Output: a :cl
 
 from __future__ import annotations
 
-from .budget import normative_torque_weights
+from .budget import Assistance, MotorBudget, assistance, normative_torque_weights
 from .gait import Gait
 from .manifold import Manifold
 from .normative import NormativeComparison, NormativeOptions, compare_to_normative
@@ -35,14 +35,17 @@ __all__ = [
     "MODES",
     "MODE_FEET",
     "SPEEDS",
+    "Assistance",
     "Gait",
     "GaitOptions",
     "GaitProblem",
     "Manifold",
+    "MotorBudget",
     "NormativeComparison",
     "NormativeOptions",
     "ReferenceGait",
     "Spatiotemporal",
+    "assistance",
     "compare_to_normative",
     "normative_torque_weights",
     "optimize_gait",

@@ -11,22 +11,32 @@ produce together. The exoskeleton supplies a fraction α of each, clipped to its
 power at the current speed; then scaled per motor until its cycle RMS is within the continuous
 rating); the child supplies the rest, reported against the child's normative moments
 (:func:`normative_moments`, Schwartz et al. 2008, N·m/kg × body mass; stance = the first half
-of the leg's own cycle, swing = the second half).
+of the leg's own cycle, swing = the second half). :func:`assistance` applies it to a
+:class:`~pedexo.gait.Gait` and reports, per joint, what the exoskeleton supplies and what remains
+for the child against the child's normative moment (:class:`Assistance`), with the shortfall
+when the clinician has set how much the child can contribute (``child_capacity``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.integrate import trapezoid
 
 from ..conventions import ACTUATED
+from ..errors import InvalidInputError, OutOfRangeError
 from ..fitting import actuator
-from .schwartz import schwartz_curve
+from .schwartz import check_speed, schwartz_curve
+
+if TYPE_CHECKING:
+    from .gait import Gait
 
 __all__ = [
+    "Assistance",
     "MotorBudget",
+    "assistance",
     "assistance_share",
     "normative_moments",
     "normative_peaks",
@@ -122,3 +132,130 @@ def assistance_share(
             (trapezoid(exo[:, i] ** 2, t) + trapezoid(exo[:, i + 2] ** 2, t)) / (2 * period)
         )
     return {"exo": exo, "child": u - exo, "exo_power": exo * omega, "exo_cycle_rms": rms}
+
+
+@dataclass(frozen=True)
+class Assistance:
+    """How one step's joint torques split between the exoskeleton and the child
+    (:func:`assistance`); every (4,) array is per joint: stance hip, stance knee, swing hip,
+    swing knee.
+
+    Attributes:
+        fraction: the share α of each torque the exoskeleton is asked for [-].
+        child_capacity: the fraction of the child's normative peak moment the child can
+            supply at each joint (set by the clinician; ``None``: not set) [-].
+        budget: the motors' limits.
+        speed: the Schwartz speed group of the normative moments; mass: the child's [kg].
+        torque_peak: peak |u| of the gait [N·m].
+        exo_peak: peak |u_exo| [N·m]; exo_power_peak: peak |u_exo ω| [W].
+        exo_cycle_rms: each motor's RMS over the cycle (hip, knee) (2,) [N·m].
+        child_peak: peak |u − u_exo|, the child's share [N·m].
+        normative_peak: the child's normative peak moments, N·m/kg × mass [N·m].
+        joint_speed_peak: peak |ω| [rad/s], against the motors' no-load speed.
+    """
+
+    fraction: float
+    child_capacity: float | None
+    budget: MotorBudget
+    speed: str
+    mass: float
+    torque_peak: np.ndarray
+    exo_peak: np.ndarray
+    exo_power_peak: np.ndarray
+    exo_cycle_rms: np.ndarray
+    child_peak: np.ndarray
+    normative_peak: np.ndarray
+    joint_speed_peak: np.ndarray
+
+    @property
+    def child_ratio(self) -> np.ndarray:
+        """The child's peak share over the child's normative peak moment (4,) [-]."""
+        return self.child_peak / self.normative_peak
+
+    @property
+    def shortfall(self) -> np.ndarray:
+        """What the child would have to supply beyond ``child_capacity`` × the normative peak
+        (4,) [N·m]: the torque neither can give (zeros when no capacity is set)."""
+        if self.child_capacity is None:
+            return np.zeros(4)
+        return np.maximum(self.child_peak - self.child_capacity * self.normative_peak, 0.0)
+
+    @property
+    def within_speed(self) -> bool:
+        """Every joint's peak rate within the motors' no-load speed."""
+        limit = self.budget.speed
+        return limit is None or bool(np.all(self.joint_speed_peak <= limit))
+
+    @property
+    def met(self) -> bool:
+        """The exoskeleton and the child together supply the gait's torques: no shortfall and
+        every joint within the motors' speed (the exoskeleton's share is within its torque,
+        power and continuous limits by construction)."""
+        return self.within_speed and not np.any(self.shortfall > 0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready figures (SI units)."""
+        arrays = (
+            "torque_peak",
+            "exo_peak",
+            "exo_power_peak",
+            "exo_cycle_rms",
+            "child_peak",
+            "normative_peak",
+            "joint_speed_peak",
+        )
+        return {
+            "fraction": self.fraction,
+            "child_capacity": self.child_capacity,
+            "budget": vars(self.budget),
+            "speed": self.speed,
+            "mass": self.mass,
+            **{name: getattr(self, name).tolist() for name in arrays},
+            "child_ratio": self.child_ratio.tolist(),
+            "shortfall": self.shortfall.tolist(),
+            "within_speed": self.within_speed,
+            "met": self.met,
+        }
+
+
+def assistance(
+    gait: Gait,
+    *,
+    fraction: float = 1.0,
+    child_capacity: float | None = None,
+    budget: MotorBudget | None = None,
+) -> Assistance:
+    """The exoskeleton's and the child's shares of ``gait``'s joint torques
+    (:func:`assistance_share`: the exoskeleton supplies ``fraction`` of each torque within the
+    motors' ``budget``, default :meth:`MotorBudget.actuator`; the child the rest), against the
+    child's normative peak moments at the gait's speed group, with the shortfall beyond
+    ``child_capacity`` × those peaks when it is set.
+
+    Raises:
+        OutOfRangeError: ``fraction`` outside [0, 1] or ``child_capacity`` outside [0, 10].
+        InvalidInputError: the gait records no child's mass.
+    """
+    OutOfRangeError.check("assistance fraction", fraction, 0.0, 1.0, "")
+    if child_capacity is not None:
+        OutOfRangeError.check("child capacity", child_capacity, 0.0, 10.0, "")
+    mass = gait.child.get("mass")
+    if mass is None:
+        raise InvalidInputError("mass", None, "a child's mass: the gait records none")
+    speed = check_speed(gait.options.get("speed", "Free"))
+    b = budget or MotorBudget.actuator()
+    omega = np.asarray(gait.dq, dtype=float)[:, 1:5]
+    share = assistance_share(gait.t, gait.u, omega, b, fraction)
+    return Assistance(
+        fraction=float(fraction),
+        child_capacity=None if child_capacity is None else float(child_capacity),
+        budget=b,
+        speed=speed,
+        mass=float(mass),
+        torque_peak=np.max(np.abs(gait.u), axis=0),
+        exo_peak=np.max(np.abs(share["exo"]), axis=0),
+        exo_power_peak=np.max(np.abs(share["exo_power"]), axis=0),
+        exo_cycle_rms=share["exo_cycle_rms"],
+        child_peak=np.max(np.abs(share["child"]), axis=0),
+        normative_peak=normative_peaks(speed) * float(mass),
+        joint_speed_peak=np.max(np.abs(omega), axis=0),
+    )

@@ -60,6 +60,7 @@ from .multidomain_transcription import (
 )
 from .reference import reference_gait
 from .schwartz import read_schwartz_csv
+from .solver import pin_blas_threads
 from .spatiotemporal import spatiotemporal
 
 __all__ = [
@@ -187,6 +188,7 @@ def optimize_multidomain_gait(
         )
     else:
         x0 = tr.initial_guess(bounds, tr.weight)
+    pin_blas_threads()
     sol = solver(x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
     solved = time.perf_counter()
     stats = solver.stats()

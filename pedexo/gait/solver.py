@@ -10,22 +10,26 @@ violations, active constraints by family).
 from __future__ import annotations
 
 import contextlib
+import functools
 import signal
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
+import threadpoolctl
 
 from ..errors import Terminated
 from ..interrupts import deferred_interrupts
 from .options import GaitOptions
 
 __all__ = [
+    "MUMPS_BLAS_THREADS",
     "Progress",
     "active_constraints",
     "interrupts_noted",
     "ipopt_options",
+    "pin_blas_threads",
     "run",
     "violations",
 ]
@@ -114,10 +118,38 @@ def interrupts_noted(callback: Any) -> Iterator[None]:
         yield
 
 
+MUMPS_BLAS_THREADS = 1
+"""Threads of the BLAS under IPOPT's linear solver (MUMPS on CasADi's bundled OpenBLAS). Left
+alone it follows the process: every core in a plain process, one in a loky or Dask worker
+(which set ``OPENBLAS_NUM_THREADS``). Its sums then round differently, and a solve that does not
+converge stops at another iterate: a library's failed rows differed between the serial engine
+and the others. With one thread every engine computes the same numbers, and a solve takes as
+long (0.39 s against 0.37 s for the 8-year-old's device-mode gait)."""
+
+_CASADI_BLAS = "libcasadi-tp-openblas"
+
+
+class _CasadiOpenBLAS(threadpoolctl.OpenBLASController):
+    """threadpoolctl's OpenBLAS controller for CasADi's bundled copy, which it does not know by
+    its file name."""
+
+    filename_prefixes = (_CASADI_BLAS,)
+
+
+@functools.cache
+def pin_blas_threads() -> None:
+    """Hold CasADi's OpenBLAS at :data:`MUMPS_BLAS_THREADS` threads in this process, once its
+    IPOPT plugin has loaded it (numpy's and SciPy's BLAS are left alone)."""
+    threadpoolctl.register(_CasadiOpenBLAS)
+    threadpoolctl.threadpool_limits(limits={_CASADI_BLAS: MUMPS_BLAS_THREADS})
+
+
 def run(function: ca.Function, callback: Any, **inputs: Any) -> tuple[dict, dict]:
     """(solution, statistics) of one IPOPT run of ``function`` (an ``nlpsol``) on ``inputs``
-    (x0, lbx, ubx, lbg, ubg, p, ...); SIGINT/SIGTERM stop it cleanly and are re-raised
-    (as KeyboardInterrupt, or by their own handler)."""
+    (x0, lbx, ubx, lbg, ubg, p, ...), its BLAS on :data:`MUMPS_BLAS_THREADS` threads;
+    SIGINT/SIGTERM stop it cleanly and are re-raised (as KeyboardInterrupt, or by their own
+    handler)."""
+    pin_blas_threads()
     with interrupts_noted(callback):
         try:
             sol = function(**inputs)

@@ -9,7 +9,8 @@ from importlib.resources import files
 import numpy as np
 import pytest
 
-from pedexo.gait.budget import MotorBudget, assistance_share, normative_moments
+from pedexo.errors import OutOfRangeError
+from pedexo.gait.budget import MotorBudget, assistance, assistance_share, normative_moments
 
 
 def test_normative_peaks():
@@ -47,3 +48,46 @@ def test_normative_rms_uses_the_sagittal_knee_block_only():
     stance = c <= 0.5
     rms = np.sqrt(np.trapezoid(m[stance] ** 2, c[stance]) / 0.5)
     assert normative_moments()["stance_knee"]["rms"] == pytest.approx(rms, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def gait():
+    from ..conftest import device_gait
+
+    return device_gait(8)
+
+
+def test_the_device_gaits_shares_are_within_the_motors_and_add_up(gait):
+    """The exoskeleton's share of the default gait stays within the actuator (21.1 N m peak,
+    5.9 N m RMS, 144 W); the child's is the rest, so the peaks add up to at least the gait's;
+    the normative peaks are the feet issue's 0.725 / 0.367 / 0.625 / 0.260 N m/kg x 31.6 kg."""
+    share = assistance(gait)
+    assert np.all(share.exo_peak <= 21.1 + 1e-9) and np.all(share.exo_power_peak <= 144 + 1e-9)
+    assert np.all(share.exo_cycle_rms <= 5.9 + 1e-9)
+    assert np.all(share.exo_peak + share.child_peak >= share.torque_peak - 1e-9)
+    assert np.all(share.child_peak <= share.torque_peak + 1e-9)
+    expected = np.array([0.725, 0.367, 0.625, 0.260]) * 31.6
+    np.testing.assert_allclose(share.normative_peak, expected, atol=1e-3 * 31.6)
+    np.testing.assert_allclose(share.child_ratio, share.child_peak / share.normative_peak)
+    # the stance hip's 24 N m is beyond the motor's peak: the child supplies the rest
+    assert share.torque_peak[0] > 21.1 and share.child_peak[0] > 0
+    assert share.within_speed and share.met and not np.any(share.shortfall)
+
+
+def test_the_fraction_and_the_childs_capacity(gait):
+    none = assistance(gait, fraction=0.0)
+    np.testing.assert_allclose(none.exo_peak, 0.0)
+    np.testing.assert_allclose(none.child_peak, none.torque_peak)
+    unlimited = assistance(gait, budget=MotorBudget())
+    np.testing.assert_allclose(unlimited.child_peak, 0.0, atol=1e-12)
+    short = assistance(gait, child_capacity=0.0)  # a child who can supply nothing
+    np.testing.assert_allclose(short.shortfall, short.child_peak)
+    assert not short.met and short.to_dict()["shortfall"][0] == pytest.approx(short.child_peak[0])
+    capable = assistance(gait, child_capacity=1.0)
+    assert capable.met
+    for bad, name in (
+        ({"fraction": 1.5}, "assistance fraction = 1.5"),
+        ({"child_capacity": -1.0}, "child capacity = -1"),
+    ):
+        with pytest.raises(OutOfRangeError, match=name):
+            assistance(gait, **bad)
