@@ -51,6 +51,7 @@ from .cli_normative import (
 from .cli_options import (
     add_dataclass_flags,
     add_mode_argument,
+    mode_options,
     number,
     options_from,
     read_options_file,
@@ -159,15 +160,15 @@ def _check_suffix(path: str, suffix: str, what: str) -> None:
         raise InvalidInputError(what, path, f"a file name ending in {suffix} (the format written)")
 
 
-def _add_foot_arguments(p: argparse.ArgumentParser, mode: bool = False) -> None:
+def _add_foot_arguments(p: argparse.ArgumentParser, with_mode: bool = False) -> None:
     p.add_argument(
         "--foot",
         choices=("point", "rocker"),
-        default=None if mode else "point",
+        default=None if with_mode else "point",
         help=(
             "point: the paper's point feet; rocker: circular-arc feet that roll (default: the "
             "mode's foot, rocker in device mode)"
-            if mode
+            if with_mode
             else "point: the paper's point feet (default); rocker: circular-arc feet that roll"
         ),
     )
@@ -438,8 +439,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="reference speed group: 'Very Slow', Slow, Free (default), Fast, 'Very Fast'",
     )
     add_mode_argument(p)
-    _add_foot_arguments(p, mode=True)
-    add_dataclass_flags(p, GaitOptions, "gait options (GaitOptions)", skip=("verbose",))
+    _add_foot_arguments(p, with_mode=True)
+    add_dataclass_flags(
+        p,
+        GaitOptions,
+        "gait options (GaitOptions; a flag given overrides the mode's value)",
+        skip=("verbose",),
+        modes=mode_options(),
+    )
     with_options_file(p)
     with_json(p)
     p.add_argument("-o", "--output", help="gait file to write (JSON; '-': standard output)")
@@ -544,8 +551,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--point-feet",
         action="store_true",
-        help="also the contact-valid gait on the paper's point feet (the default GaitOptions) as "
-        "a third column",
+        help="also the contact-valid gait on the paper's point feet (point mode's "
+        "GaitOptions()) as a third column",
     )
     with_json(p)
     p.set_defaults(run=_cmd_reproduce)

@@ -8,11 +8,17 @@ import sys
 from typing import Any
 
 from .cli_common import EXIT_FAILED, Output, number, with_json, with_options_file
-from .cli_options import add_dataclass_flags, add_mode_argument, options_from, read_options_file
+from .cli_options import (
+    add_dataclass_flags,
+    add_mode_argument,
+    mode_options,
+    options_from,
+    read_options_file,
+)
 from .errors import InvalidInputError
 from .gait import SPEEDS, GaitOptions
 from .library import library
-from .library_index import check_children
+from .library_index import LIBRARY_MAX_ITER, check_children
 
 __all__ = ["add_library_command"]
 
@@ -73,7 +79,8 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
         help="optimize the gaits of a population of children (a gait library)",
         description="Gaits for children x speed groups x option sets into a folder: gaits/, "
         "index.csv, library.png; resumable (cases already done are reused). Each case gets at "
-        "most 150 IPOPT iterations unless --max-iter or its option set says otherwise.",
+        f"most {LIBRARY_MAX_ITER} IPOPT iterations unless --max-iter or its option set says "
+        "otherwise.",
     )
     p.add_argument("out", help="library folder: new, empty, or a library to resume or extend")
     p.add_argument(
@@ -97,7 +104,7 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
     add_mode_argument(
         p,
         "the mode of the option sets that name none (device, the default: rocker feet and "
-        "GaitOptions.device(); point: point feet, the default GaitOptions; paper: point feet, "
+        "GaitOptions.device(); point: point feet, point mode's GaitOptions(); paper: point feet, "
         "GaitOptions.paper())",
     )
     p.add_argument("--stability", action="store_true", help="Poincaré analysis of each gait too")
@@ -112,7 +119,12 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
         help="fitted thigh length = the child's (the paper's Tables 4, 6), not the nearest hole",
     )
     add_dataclass_flags(
-        p, GaitOptions, "gait options of every set (GaitOptions)", skip=("verbose",)
+        p,
+        GaitOptions,
+        "gait options of every set (GaitOptions; a flag given overrides the mode's value)",
+        skip=("verbose",),
+        modes=mode_options(),
+        shown={"max_iter": LIBRARY_MAX_ITER},
     )
     with_options_file(p)
     with_json(p)

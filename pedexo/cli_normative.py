@@ -101,7 +101,8 @@ def add_assistance_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="C|none",
         help="the fraction of the child's normative peak moment the child can supply at each "
-        "joint (set by the clinician); the report names the shortfall beyond it (default none)",
+        "joint, 0-10 (set by the clinician); the report names the shortfall beyond it (default "
+        "none)",
     )
 
 
@@ -115,9 +116,9 @@ def assistance_of(gait: Gait, args: argparse.Namespace) -> Assistance | None:
 
 def check_assistance_arguments(args: argparse.Namespace) -> None:
     """Refuse a bad ``--assist-fraction`` or ``--child-capacity`` before any work."""
-    OutOfRangeError.check("assistance fraction", args.assist_fraction, 0.0, 1.0, "")
+    OutOfRangeError.check("--assist-fraction", args.assist_fraction, 0.0, 1.0, "")
     if args.child_capacity is not None:
-        OutOfRangeError.check("child capacity", args.child_capacity, 0.0, 10.0, "")
+        OutOfRangeError.check("--child-capacity", args.child_capacity, 0.0, 10.0, "")
 
 
 def _cmd_normative(args: argparse.Namespace) -> int:

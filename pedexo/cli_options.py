@@ -15,13 +15,14 @@ import math
 import re
 import sys
 import typing
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from .errors import InvalidInputError, NumberText, PedexoError
-from .gait.options import MODES
+from .gait.options import MODES, GaitOptions
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -33,6 +34,7 @@ __all__ = [
     "add_dataclass_flags",
     "add_mode_argument",
     "field_help",
+    "mode_options",
     "number",
     "optional_number",
     "options_from",
@@ -42,10 +44,16 @@ __all__ = [
 MODE_HELP = (
     "device (default): rocker feet and GaitOptions.device(): the torque term weighted by the "
     "normative moments and scaled to the child's mass, each torque within 1.45x the child's "
-    "normative peak, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; point: point feet, the default "
-    "GaitOptions (contact-valid); paper: point feet, GaitOptions.paper() (the paper's "
+    "normative peak, F_N <= 1.2 m g, no-lift-off margin 2 m/s2; point: point feet, point mode's "
+    "GaitOptions() (contact-valid); paper: point feet, GaitOptions.paper() (the paper's "
     "constraints only). Flags given override the mode's options"
 )
+
+
+def mode_options() -> dict[str, GaitOptions]:
+    """Each mode's options (:data:`~pedexo.gait.MODES` order, device first), for the flags'
+    help (:func:`add_dataclass_flags`)."""
+    return {mode: GaitOptions.for_mode(mode) for mode in MODES}
 
 
 def add_mode_argument(p: argparse.ArgumentParser, help: str = MODE_HELP) -> None:
@@ -98,10 +106,19 @@ def optional_number(text: str) -> float | None:
 
 
 def add_dataclass_flags(
-    parser: argparse.ArgumentParser, cls: type, title: str, *, skip: tuple[str, ...] = ()
+    parser: argparse.ArgumentParser,
+    cls: type,
+    title: str,
+    *,
+    skip: tuple[str, ...] = (),
+    modes: Mapping[str, Any] | None = None,
+    shown: Mapping[str, Any] | None = None,
 ) -> None:
     """One flag per field of ``cls`` (except ``skip``); absent flags stay out of the
-    namespace (``argparse.SUPPRESS``), so that the dataclass default applies."""
+    namespace (``argparse.SUPPRESS``), so that the dataclass default applies. ``modes``
+    (``{"device": GaitOptions.device(), ...}``, the first the command's default): each help
+    names the modes' values where they differ from the dataclass's (point mode's); ``shown``:
+    defaults the command sets itself (the library's ``max_iter``)."""
     group = parser.add_argument_group(title)
     helps = field_help(cls)
     hints = typing.get_type_hints(cls)
@@ -111,7 +128,7 @@ def add_dataclass_flags(
         flag = "--" + field.name.replace("_", "-")
         hint = str(hints[field.name])
         default = field.default
-        text = f"{helps.get(field.name, '')} (default {default!r})"
+        text = f"{helps.get(field.name, '')} ({_shown_default(field.name, default, modes, shown)})"
         common: dict[str, Any] = {"dest": field.name, "default": argparse.SUPPRESS, "help": text}
         if isinstance(default, bool) and "float" not in hint:
             group.add_argument(flag, action=argparse.BooleanOptionalAction, **common)
@@ -128,6 +145,31 @@ def add_dataclass_flags(
             group.add_argument(flag, type=number, metavar="X", **common)
         else:
             group.add_argument(flag, metavar="TEXT", **common)
+
+
+def _shown_default(
+    name: str, default: Any, modes: Mapping[str, Any] | None, shown: Mapping[str, Any] | None
+) -> str:
+    """The default a flag's help names: ``shown``'s, or the modes' values (``--mode``) where
+    they differ from the dataclass's, or the dataclass's."""
+    if shown is not None and name in shown:
+        return f"default {shown[name]!r}"
+    values = {mode: getattr(options, name) for mode, options in (modes or {}).items()}
+    if all(value == default for value in values.values()):
+        return f"default {default!r}"
+    parts = [f"{mode} mode {_brief(value)}" for mode, value in values.items()]
+    if "point" not in values:
+        parts.insert(1, f"point mode {_brief(default)}")
+    return "default: " + "; ".join(parts)
+
+
+def _brief(value: Any) -> str:
+    """A default as the help shows it: floats to 4 significant digits."""
+    if isinstance(value, tuple):
+        return "(" + ", ".join(_brief(v) for v in value) + ")"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return repr(value)
 
 
 def read_options_file(path: str, section: str) -> dict[str, Any]:

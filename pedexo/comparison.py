@@ -1,5 +1,5 @@
 """pedexo's results beside the paper's: the rows of Section 6 and Tables 2, 5 and 6, for one walk
-(``pedexo simulate``) or for the two modes of ``pedexo reproduce``.
+(``pedexo simulate``) or for the modes of ``pedexo reproduce``.
 
 A walk's figures (:func:`walk_figures`) are the honest ones: the steady state is the Poincaré
 fixed point when the analysis ran (the end of a 5 s run is mid-transient), the transient is the
@@ -265,7 +265,7 @@ def _section6_rows(
                 f"peak moment / normative, {joint}",
                 lambda f, i=i: f["normative"]["moment_ratio"][i],
                 None,
-                "Schwartz 2008 Free x child mass; device-mode target <= 1.5",
+                "Schwartz 2008 Free x child mass; the feet issue's target <= 1.5",
             )
         )
     normative_bw = modes[0]["normative"]["normative_vertical_force_bw"] if modes else math.nan
@@ -274,7 +274,7 @@ def _section6_rows(
             "peak vertical ground force (child body weights)",
             lambda f: f["normative"]["vertical_force_bw"],
             None,
-            f"normative {normative_bw:.2f}; device-mode target <= 1.4",
+            f"normative {normative_bw:.2f}; the feet issue's target <= 1.4",
         )
     )
     if any("mujoco" in f for f in modes):

@@ -31,8 +31,18 @@ from .conventions import ACTUATED
 from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError
 from .fitting import Child, actuator, fit_exoskeleton
-from .gait import MODE_FEET, MODES, SPEEDS, Gait, GaitOptions, GaitProblem, spatiotemporal
+from .gait import (
+    MODE_FEET,
+    MODES,
+    SPEEDS,
+    Gait,
+    GaitOptions,
+    GaitProblem,
+    assistance,
+    spatiotemporal,
+)
 from .gait.schwartz import check_speed
+from .report import RATING_TOLERANCE
 from .simulation import default_controller, poincare_analysis
 from .simulation.stability import STABILITY_TOLERANCES
 
@@ -143,6 +153,11 @@ def _columns() -> tuple[tuple[str, str, str], ...]:
         ("within_peak_rating", "bool", "every motor's peak torque <= the peak rating"),
         ("within_continuous_rating", "bool", "every motor's RMS torque <= the continuous rating"),
     ]
+    what = "peak torque the exoskeleton supplies within its motors (pedexo.assistance) [N m]"
+    c += [(f"exo_peak_{j}", "float", what) for j in ACTUATED]
+    what = "the child's remaining peak torque / the child's normative peak moment [-]"
+    c += [(f"child_share_{j}", "float", what) for j in ACTUATED]
+    c.append(("exo_peak_power", "float", "the exoskeleton's peak |u omega| over the joints [W]"))
     c += [(f"contact_{k}", "float", "Gait.contact_margins() (_bw: body weights)") for k in _CONTACT]
     c += [
         ("contact_valid", "bool", "Gait.contact_valid()"),
@@ -269,15 +284,15 @@ paper mode); the 11 device cases that fail there (the fast groups) fail the same
 
 def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]:
     """The ``foot`` of an option set and its validated :class:`GaitOptions`: its ``mode``
-    (one of :data:`MODES`, default ``"device"``) with its other keys but ``name`` and
-    ``foot`` as overrides, and ``max_iter`` :data:`LIBRARY_MAX_ITER` unless it names one; the
+    (one of :data:`MODES`, default ``"device"``) with its other keys but ``name``, ``mode``
+    and ``foot`` as overrides, and ``max_iter`` :data:`LIBRARY_MAX_ITER` unless it names one; the
     foot is the mode's unless it names one. An error names the first bad key."""
     mode = option_set.get("mode", "device")
     if mode not in MODES:
         raise InvalidInputError("option set mode", mode, f"one of {', '.join(MODES)}")
     foot = option_set.get("foot", MODE_FEET[mode])
     if foot not in FEET:
-        raise InvalidInputError("option set foot", foot, f"one of {FEET}")
+        raise InvalidInputError("option set foot", foot, f"one of {', '.join(FEET)}")
     overrides = {k: v for k, v in option_set.items() if k not in ("name", "mode", "foot")}
     overrides.setdefault("max_iter", LIBRARY_MAX_ITER)
     return str(foot), GaitOptions.for_mode(mode, **overrides)
@@ -411,8 +426,14 @@ def _gait_columns(row: dict[str, Any], gait: Gait) -> None:
         row[f"rms_torque_{motor}"] = float(math.sqrt((rms[a] ** 2 + rms[b] ** 2) / 2))
         row[f"peak_torque_{motor}_ratio"] = row[f"peak_torque_{motor}"] / act.peak_torque
         row[f"rms_torque_{motor}_ratio"] = row[f"rms_torque_{motor}"] / act.continuous_torque
-    row["within_peak_rating"] = all(row[f"peak_torque_{m}_ratio"] <= 1 for m in _MOTORS)
-    row["within_continuous_rating"] = all(row[f"rms_torque_{m}_ratio"] <= 1 for m in _MOTORS)
+    within = 1.0 + RATING_TOLERANCE  # a torque bounded at the rating meets it to IPOPT's tol
+    row["within_peak_rating"] = all(row[f"peak_torque_{m}_ratio"] <= within for m in _MOTORS)
+    row["within_continuous_rating"] = all(row[f"rms_torque_{m}_ratio"] <= within for m in _MOTORS)
+    share = assistance(gait)
+    for i, j in enumerate(ACTUATED):
+        row[f"exo_peak_{j}"] = float(share.exo_peak[i])
+        row[f"child_share_{j}"] = float(share.child_ratio[i])
+    row["exo_peak_power"] = float(np.max(share.exo_power_peak))
     row.update({f"contact_{k}": float(v) for k, v in gait.contact_margins().items()})
     row["contact_valid"] = bool(gait.contact_valid())
 

@@ -23,6 +23,7 @@ from .paper import PAPER
 
 __all__ = [
     "JOINTS",
+    "RATING_TOLERANCE",
     "assistance_rows",
     "continuous_rating_note",
     "format_table",

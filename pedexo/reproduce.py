@@ -1,7 +1,7 @@
 """``pedexo reproduce``: the whole pipeline on built-in defaults, beside the paper's numbers.
 
 Fitted URDF → Pinocchio model → HZD gait optimization → 5 s closed-loop simulation → Poincaré
-stability → MuJoCo → plots → playback page, in two modes side by side:
+stability → MuJoCo → plots → playback page, in the modes side by side:
 
 * **paper mode**, the paper's setting: its optimization constraints (F_N ≥ 0, the friction
   cone) and its phase-based PD law (18) with its gains, simulated as in the paper (which does not

@@ -1,4 +1,4 @@
-"""The two modes of ``pedexo reproduce`` and where their pieces run.
+"""The modes of ``pedexo reproduce`` and where their pieces run.
 
 A mode is a gait, its walks, its Poincaré analysis and its MuJoCo walk
 (:class:`~pedexo.comparison.ModeResult`):

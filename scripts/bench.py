@@ -435,7 +435,8 @@ def simulation_cases() -> list[Case]:
 
 
 def stability_cases() -> list[Case]:
-    """Poincaré analysis of the 8-year-old's default gait: exact sensitivities (the default)
+    """Poincaré analysis of the 8-year-old's point-foot gait (point mode): exact sensitivities
+    (the default)
     beside finite differences of the map (``method="fd"``, the peer), in the same run."""
     child, fit, model = _child8()
     gait = pedexo.optimize_gait(model, child, fit=fit)

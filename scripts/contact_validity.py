@@ -1,5 +1,5 @@
-"""Is the default walk physically true? The contact of the default gait and controller per age,
-in pedexo's rigid model and in MuJoCo.
+"""Is the point-foot walk (point mode) physically true? The contact of the point-foot gait and
+the default controller per age, in pedexo's rigid model and in MuJoCo.
 
 Per age (6–11 by default): the optimized gait's contact margins (normal force in body weights,
 |F_T|/F_N, the stance foot's free normal acceleration, impact impulse, trailing-foot lift-off);

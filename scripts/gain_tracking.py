@@ -1,12 +1,12 @@
 """Tracking error against the PD gains: why the paper's gains give errors ten times smaller than
 the paper's.
 
-Under the PD law (18) alone the torque the motion needs, u*, can only come from the error:
-u ≈ P e, so e ≈ u*/P. With the feedforward (u = u*(s) + PD) the error no longer carries the
-torque. For the default gait (age 8 by default): the RMS error to the manifold per joint [deg]
-of the rigid closed loop (5 s; contact checks off for the PD law alone, which makes the ground
-pull) beside the prediction RMS(u*)/P, for P = the paper's × {1, 0.3, 0.1}, D = 15, with and
-without the feedforward; and the steady step period.
+Under the PD law (18) alone the torque the motion needs, u*, can only come from the error: u ≈ P
+e, so e ≈ u*/P. With the feedforward (u = u*(s) + PD) the error no longer carries the torque.
+For the point-foot gait (point mode; age 8 by default): the RMS error to the manifold per joint
+[deg] of the rigid closed loop (5 s; contact checks off for the PD law alone, which makes the
+ground pull) beside the prediction RMS(u*)/P, for P = the paper's × {1, 0.3, 0.1}, D = 15, with
+and without the feedforward; and the steady step period.
 Run: ``.venv/bin/python scripts/gain_tracking.py [age=8]``.
 """
 

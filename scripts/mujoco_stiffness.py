@@ -1,7 +1,7 @@
 """MuJoCo's walk against the rigid model as the contact stiffens: period per step.
 
 The rigid hybrid model (instantaneous impacts, a pinned stance foot) is the limit of a compliant
-contact whose time constant τ goes to 0. This script walks the 8-year-old's default gait (point
+contact whose time constant τ goes to 0. This script walks the 8-year-old's point-mode gait (point
 feet) and its rocker-foot gait (``foot="rocker"``, no-lift-off margin 6 m/s²) for 5 s in MuJoCo
 at τ = 3, 1, 0.5 and 0.3 ms (``SimOptions.contact_time_constant``; physics step 0.1 ms) and
 prints the outcome and the first and last step periods beside the rigid model's.

@@ -1,4 +1,5 @@
-"""The Poincaré fixed point of the default gait and controller for every age 6–11.
+"""The Poincaré fixed point of the point-foot gait (point mode) and the default controller for
+every age 6–11.
 
 Per age: the fixed point's step period beside the gait's, the spectral radius, Newton
 iterations and warm-up length, the analysis's wall time, and the transient of a 30 s

@@ -2,7 +2,7 @@
 
 Per age (6, 8, 11 by default) and per configuration:
 
-* ``point``: today's default gait (point feet, contact-valid, instantaneous double support);
+* ``point``: point mode's gait (point feet, contact-valid, instantaneous double support);
 * ``rocker``: rocker feet (``foot="rocker"``: radius 0.18 H, the arc's centre 0.1 foot lengths in
   front of the shank axis, ``urdf/config/child.yaml``), default options with a
   no-lift-off margin of 6 m/s² (at the default 1 m/s² the stance rocker lifts off in MuJoCo

@@ -1,9 +1,9 @@
 """Poincaré analysis with exact sensitivities beside finite differences, for every age 6–11.
 
-Per age (default gait and controller, or the paper's law alone on the paper-mode gait with
-``mode=paper``): the spectral radius of both methods and their difference, the largest
-difference between the fixed points, both wall times and their ratio, and the map
-evaluations of each. Both run with the same defaults (rtol 1e-9); the exact method's
+Per age (the point-foot gait of point mode and the default controller, or the paper's law alone
+on the paper-mode gait with ``mode=paper``): the spectral radius of both methods and their
+difference, the largest difference between the fixed points, both wall times and their ratio,
+and the map evaluations of each. Both run with the same defaults (rtol 1e-9); the exact method's
 eigenvalues are within ≈ 3e-6 of converged ones, the finite differences' within ≈ 4e-4.
 Run: ``.venv/bin/python scripts/stability_methods.py [ages=6,7,8,9,10,11] [mode=default|paper]``
 (slow: ≈ 10 s per age for the finite differences).

@@ -227,6 +227,8 @@ CASES += [
         ["--friction", "0"],
         ["--min-normal-force-fraction", "2"],
         ["--max-touchdown-velocity", "0.8", "nan"],
+        ["--motor-power", "0"],
+        ["--motor-continuous-torque", "-1"],
         *(["-o", o] for o in OUTPUTS),
     )
 ]

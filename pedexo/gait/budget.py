@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import casadi as ca
 import numpy as np
 from scipy.integrate import trapezoid
 
@@ -38,6 +39,7 @@ __all__ = [
     "MotorBudget",
     "assistance",
     "assistance_share",
+    "motor_mean_squares",
     "normative_moments",
     "normative_peaks",
     "normative_torque_weights",
@@ -235,9 +237,9 @@ def assistance(
         OutOfRangeError: ``fraction`` outside [0, 1] or ``child_capacity`` outside [0, 10].
         InvalidInputError: the gait records no child's mass.
     """
-    OutOfRangeError.check("assistance fraction", fraction, 0.0, 1.0, "")
+    OutOfRangeError.check("fraction", fraction, 0.0, 1.0, "")
     if child_capacity is not None:
-        OutOfRangeError.check("child capacity", child_capacity, 0.0, 10.0, "")
+        OutOfRangeError.check("child_capacity", child_capacity, 0.0, 10.0, "")
     mass = gait.child.get("mass")
     if mass is None:
         raise InvalidInputError("mass", None, "a child's mass: the gait records none")
@@ -259,3 +261,19 @@ def assistance(
         normative_peak=normative_peaks(speed) * float(mass),
         joint_speed_peak=np.max(np.abs(omega), axis=0),
     )
+
+
+def motor_mean_squares(u: Any, tau: np.ndarray) -> Any:
+    """The NLP rows (2,) of each motor's mean-square torque over a stride [N²·m²] (hip, knee)
+    of a step's torques ``u`` (4 × P, CasADi) at the normalized points ``tau`` (P,): the
+    trapezoid over the points, as :meth:`~pedexo.gait.Gait.rms_torques` computes it, of the
+    stance and the swing joint of each motor, averaged (a motor is one joint one step and the
+    other the next; ``GaitOptions.motor_continuous_torque`` bounds their square roots)."""
+    tau = np.asarray(tau, dtype=float)
+    step = np.diff(tau) / 2.0
+    weights = np.zeros(len(tau))
+    weights[:-1] += step
+    weights[1:] += step
+    W = ca.DM(weights / (tau[-1] - tau[0])).T
+    square = u**2
+    return ca.vertcat(*(ca.mtimes(W, (square[i, :] + square[i + 2, :]).T) / 2 for i in (0, 1)))

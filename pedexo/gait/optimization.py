@@ -43,6 +43,7 @@ import numpy as np
 
 from ..dynamics import BipedCasadi, BipedModel
 from ..fitting import Child, FrameFit
+from .budget import motor_mean_squares
 from .collocation import collocation
 from .gait import Gait
 from .options import GaitOptions
@@ -55,12 +56,15 @@ from .spatiotemporal import spatiotemporal
 __all__ = ["Transcription", "direct_solution", "optimize_gait"]
 
 
-def _path_function(sym: BipedCasadi, mu: float, weight: float, liftoff: bool) -> ca.Function:
+def _path_function(
+    sym: BipedCasadi, mu: float, weight: float, liftoff: bool, power: bool = False
+) -> ca.Function:
     """SX function of one point's variables (19, + 7 with ``liftoff``): dynamics residual (5),
     normal force [body weights], friction-cone margins (2), phase rate dθ/dt, swing-foot height,
     and with ``liftoff`` the stance foot's free vertical acceleration a_z,free and the 7
-    residuals of ``M_e d + J_fᵀ F = 0``; with rocker feet last the stance shank's pitch
-    (``sole_contact``: the contact point on the sole).
+    residuals of ``M_e d + J_fᵀ F = 0``; with ``power`` the 4 joints' powers u_i q̇_i
+    (``motor_power``); with rocker feet last the stance shank's pitch (``sole_contact``: the
+    contact point on the sole).
 
     a_free is written with an auxiliary variable d = q̈_e,free − q̈_e,pinned (7) per point:
     subtracting the pinned dynamics (M_e q̈_e + h_e = B_e u + J_fᵀ F, whose foot acceleration is
@@ -84,6 +88,8 @@ def _path_function(sym: BipedCasadi, mu: float, weight: float, liftoff: bool) ->
         J = sym.stance_foot_jacobian(q)
         rows.append(ca.mtimes(J[1, :], d))
         rows.append(ca.mtimes(sym.extended_mass_matrix(q), d) + ca.mtimes(J.T, F))
+    if power:
+        rows.append(u * dq[1:5])
     if sym.biped.foot_radius:  # rocker feet: the stance shank's pitch, for the sole's range
         rows.append(ca.mtimes(ca.DM(sym.biped.stance_pitch_gradient).T, q))
     return ca.Function("path", [z], [ca.vertcat(*rows)])
@@ -148,7 +154,8 @@ class Transcription:
         min_normal = max(options.min_normal_force, options.min_normal_force_fraction * weight)
         max_normal = options.max_normal_force_fraction
         # Dynamics and path constraints at every collocated point, one mapped function.
-        path = _path_function(sym, mu, weight, liftoff)
+        power = options.motor_power is not None
+        path = _path_function(sym, mu, weight, liftoff, power)
         points = np.arange(P)
         floors = np.array(
             [
@@ -173,6 +180,10 @@ class Transcription:
             labels += ["liftoff", *(f"free_dynamics[{i}]" for i in range(7))]
             extra_low = [-inf] + [0.0] * 7
             extra_high = [-float(cast(float, options.min_liftoff_margin))] + [0.0] * 7
+        if power:
+            watts = float(cast(float, options.motor_power))
+            labels += [f"motor_power[{i}]" for i in range(4)]
+            extra_low, extra_high = [*extra_low, *[-watts] * 4], [*extra_high, *[watts] * 4]
         if biped.foot_radius:
             labels.append("sole_contact")
             low_pitch, high_pitch = sole_bounds(biped, options)
@@ -186,6 +197,10 @@ class Transcription:
         for k in range(scheme.intervals):
             for expr, name in scheme.defects(k, T, q, dq, ddq, u):
                 add(expr, 0, 0, name)
+        if options.motor_continuous_torque is not None:
+            squares = motor_mean_squares(u, self.tau)
+            for i, motor in enumerate(("hip", "knee")):
+                add(squares[i], -inf, options.motor_continuous_torque**2, f"motor_rms_{motor}")
 
         # Hybrid periodicity and the impact at T.
         qN, dqN = q[:, -1], dq[:, -1]

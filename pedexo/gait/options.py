@@ -94,6 +94,12 @@ class GaitOptions:
         n_sd: spatiotemporal bounds are mean ± n_sd × SD (Table 5).
         bound_step_period: also bound the step period (else only length and speed).
         torque_limit: |u| bound [N·m]; ``None``: off (as in the paper).
+        motor_power: bound of each actuated joint's power |u_i q̇_i| [W] at every collocation
+            point (the paper's motor: 144 W, ``MotorBudget.actuator().power``); ``None``: off.
+        motor_continuous_torque: bound of each motor's RMS torque over a stride [N·m] (a motor
+            is the stance joint one step and the swing joint the next, so its mean square is
+            the mean of both joints' over the step; the paper's motor: 5.9 N·m continuous);
+            ``None``: off.
         max_moment_ratio: bound of each joint's |u_i| as a multiple of the child's normative
             peak moment there: Schwartz 2008's peak [N·m/kg] of stance hip, stance knee, swing
             hip and swing knee (stance the first half of the leg's cycle) at the reference's
@@ -135,6 +141,8 @@ class GaitOptions:
     n_sd: float = 2.0
     bound_step_period: bool = True
     torque_limit: float | None = None
+    motor_power: float | None = None
+    motor_continuous_torque: float | None = None
     max_moment_ratio: float | None = None
     torque_reference_mass: float | None = None
     min_normal_force: float = 0.0
@@ -178,6 +186,17 @@ class GaitOptions:
         OutOfRangeError.check("n_sd", self.n_sd, 0.0, 6.0, "")
         if self.torque_limit is not None:
             OutOfRangeError.check("torque_limit", self.torque_limit, 0.0, 1e4, "N m", low_open=True)
+        if self.motor_power is not None:
+            OutOfRangeError.check("motor_power", self.motor_power, 0.0, 1e5, "W", low_open=True)
+        if self.motor_continuous_torque is not None:
+            OutOfRangeError.check(
+                "motor_continuous_torque",
+                self.motor_continuous_torque,
+                0.0,
+                1e4,
+                "N m",
+                low_open=True,
+            )
         if self.max_moment_ratio is not None:
             OutOfRangeError.check(
                 "max_moment_ratio", self.max_moment_ratio, 0.0, 100.0, "", low_open=True

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..dynamics import BipedCasadi, BipedModel
 from ..errors import InvalidInputError
+from .budget import motor_mean_squares
 from .collocation import collocation
 from .options import GaitOptions
 from .reference import ReferenceGait
@@ -71,11 +72,12 @@ def sole_bounds(biped: BipedModel, options: GaitOptions) -> tuple[float, float]:
     return biped.sole_pitch_range if options.sole_contact else (-np.inf, np.inf)
 
 
-def _path_function(sym: BipedCasadi, mu: float, liftoff: bool) -> ca.Function:
+def _path_function(sym: BipedCasadi, mu: float, liftoff: bool, power: bool) -> ca.Function:
     """(z, p) → the rows of one point (see ``optimization._path_function``, the same rows):
     dynamics residual (5), normal force [body weights], friction-cone margins (2), phase rate,
-    swing-foot height, with ``liftoff`` a_z,free and the 7 rows of M_e d + J_fᵀ F = 0, and with
-    rocker feet the stance shank's pitch (``sole_contact``)."""
+    swing-foot height, with ``liftoff`` a_z,free and the 7 rows of M_e d + J_fᵀ F = 0, with
+    ``power`` the 4 joints' powers (``motor_power``), and with rocker feet the stance shank's
+    pitch (``sole_contact``)."""
     p = sym.parameters
     z = ca.SX.sym("z", 19 + (7 if liftoff else 0))
     q, dq, ddq, u = z[0:5], z[5:10], z[10:15], z[15:19]
@@ -94,6 +96,8 @@ def _path_function(sym: BipedCasadi, mu: float, liftoff: bool) -> ca.Function:
         J = sym.stance_foot_jacobian(q, p)
         rows.append(ca.mtimes(J[1, :], d))
         rows.append(ca.mtimes(sym.extended_mass_matrix(q, p), d) + ca.mtimes(J.T, F))
+    if power:
+        rows.append(u * dq[1:5])
     if sym.biped.foot_radius:  # rocker feet: the stance shank's pitch, for the sole's range
         rows.append(ca.mtimes(ca.DM(sym.biped.stance_pitch_gradient).T, q))
     return ca.Function("path", [z, p], [ca.vertcat(*rows)], ["z", "p"], ["rows"])
@@ -139,7 +143,8 @@ class ParametricTranscription:
         self.parameter_count = n_phys + 4 * P + 3
 
         # Path rows at every point: exact per-point Jacobian and Hessian, mapped.
-        path = _path_function(sym, self.mu, liftoff)
+        self.power = power = options.motor_power is not None
+        path = _path_function(sym, self.mu, liftoff, power)
         npath = self.npath = int(path.size1_out(0))
         z, p_sym = ca.SX.sym("z", nz), sym.parameters
         lam = ca.SX.sym("lam", npath)
@@ -163,6 +168,11 @@ class ParametricTranscription:
                 n = expr.numel()
                 defect_rows.append(expr)
                 defect_names += [f"{name}[{i}]" if n > 1 else name for i in range(n)]
+        self.nmotor = 0
+        if options.motor_continuous_torque is not None:  # last in the block: their own bounds
+            defect_rows.append(motor_mean_squares(u, self.tau))
+            defect_names += ["motor_rms_hip", "motor_rms_knee"]
+            self.nmotor = 2
         g_def = ca.vertcat(*defect_rows)
         ndef = self.ndef = int(g_def.numel())
         sqrt_w = np.sqrt(np.asarray(options.weights, dtype=float))
@@ -222,6 +232,7 @@ class ParametricTranscription:
         self.solver = self._assemble()
         self.sole = bool(sym.biped.foot_radius)
         labels = list(_PATH_LABELS) + (list(_LIFTOFF_LABELS) if liftoff else [])
+        labels += [f"motor_power[{i}]" for i in range(4)] if power else []
         labels += ["sole_contact"] if self.sole else []
         self.names: list[str] = [f"{label}@{j}" for j in range(P) for label in labels]
         self.names += defect_names + self._boundary_names
@@ -391,6 +402,9 @@ class ParametricTranscription:
         if self.liftoff:
             margin = float(cast(float, options.min_liftoff_margin))
             extra_low, extra_high = [-inf] + [0.0] * 7, [-margin] + [0.0] * 7
+        if self.power:
+            watts = float(cast(float, options.motor_power))
+            extra_low, extra_high = [*extra_low, *[-watts] * 4], [*extra_high, *[watts] * 4]
         if self.sole:
             low_pitch, high_pitch = sole_bounds(model, options)
             extra_low, extra_high = [*extra_low, low_pitch], [*extra_high, high_pitch]
@@ -400,8 +414,11 @@ class ParametricTranscription:
             floor = 4.0 * options.clearance * t * (1.0 - t) if 0 < j < P - 1 else -inf
             lbg += [*low, floor, *extra_low]
             ubg += [*high, inf, *extra_high]
-        lbg += [0.0] * self.ndef
-        ubg += [0.0] * self.ndef
+        defects = self.ndef - self.nmotor
+        lbg += [0.0] * defects + [-inf] * self.nmotor
+        ubg += [0.0] * defects
+        if self.nmotor:
+            ubg += [float(cast(float, options.motor_continuous_torque)) ** 2] * self.nmotor
         length_low, length_high = table5["step_length"]
         boundary = {
             "swing_foot_descending": (-inf, 0.0),

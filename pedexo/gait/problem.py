@@ -113,6 +113,8 @@ def structural_options(options: GaitOptions) -> GaitOptions:
     mu = options.friction if options.design_friction is None else options.design_friction
     touchdown = None if options.max_touchdown_velocity is None else (1.0, 1.0)
     liftoff = None if options.min_liftoff_margin is None else 1.0
+    power = None if options.motor_power is None else 1.0
+    continuous = None if options.motor_continuous_torque is None else 1.0
     # the torque term's scale is a parameter of the NLP; only whether it is on shapes it
     mass = None if options.torque_reference_mass is None else 1.0
     return dataclasses.replace(
@@ -123,6 +125,8 @@ def structural_options(options: GaitOptions) -> GaitOptions:
         max_touchdown_velocity=touchdown,
         min_liftoff_margin=liftoff,
         torque_reference_mass=mass,
+        motor_power=power,
+        motor_continuous_torque=continuous,
     )
 
 

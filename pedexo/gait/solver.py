@@ -136,12 +136,24 @@ class _CasadiOpenBLAS(threadpoolctl.OpenBLASController):
     filename_prefixes = (_CASADI_BLAS,)
 
 
-@functools.cache
+_PINNED: list[bool] = []
+
+
 def pin_blas_threads() -> None:
-    """Hold CasADi's OpenBLAS at :data:`MUMPS_BLAS_THREADS` threads in this process, once its
-    IPOPT plugin has loaded it (numpy's and SciPy's BLAS are left alone)."""
-    threadpoolctl.register(_CasadiOpenBLAS)
+    """Hold CasADi's OpenBLAS at :data:`MUMPS_BLAS_THREADS` threads in this process once its
+    IPOPT plugin has loaded it (call after an ``nlpsol`` exists; until the library is found,
+    each call looks again). numpy's and SciPy's BLAS are left alone."""
+    if _PINNED:
+        return
+    _register_controller()
     threadpoolctl.threadpool_limits(limits={_CASADI_BLAS: MUMPS_BLAS_THREADS})
+    if any(info["prefix"] == _CASADI_BLAS for info in threadpoolctl.threadpool_info()):
+        _PINNED.append(True)
+
+
+@functools.cache
+def _register_controller() -> None:
+    threadpoolctl.register(_CasadiOpenBLAS)
 
 
 def run(function: ca.Function, callback: Any, **inputs: Any) -> tuple[dict, dict]:

@@ -209,7 +209,7 @@ def poincare_analysis(
         rtol, atol: integrator tolerances of the map (for ``"fd"`` tight: the Jacobian is a
             difference quotient of it). For the 8-year-old's gait under the paper's PD law
             the finite-difference eigenvalues agree to 1e-4 between rtol 1e-9 and 1e-10, and
-            to 5e-4 at rtol 1e-8 with ``delta=1e-4``. The exact ones (default gait) agree
+            to 5e-4 at rtol 1e-8 with ``delta=1e-4``. The exact ones (point-foot gait) agree
             to 1e-8 between rtol 1e-8 and 1e-10 when the steps end at the controller's
             knots (``compiled=False``); the compiled loop's steps cross the knots, where the
             torques kink, and its exact spectral radius is within 3e-6 (rtol 1e-8), 2e-7

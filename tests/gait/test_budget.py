@@ -86,8 +86,8 @@ def test_the_fraction_and_the_childs_capacity(gait):
     capable = assistance(gait, child_capacity=1.0)
     assert capable.met
     for bad, name in (
-        ({"fraction": 1.5}, "assistance fraction = 1.5"),
-        ({"child_capacity": -1.0}, "child capacity = -1"),
+        ({"fraction": 1.5}, "fraction = 1.5"),
+        ({"child_capacity": -1.0}, "child_capacity = -1"),
     ):
         with pytest.raises(OutOfRangeError, match=name):
             assistance(gait, **bad)

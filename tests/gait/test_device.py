@@ -113,3 +113,20 @@ def test_device_gait_walks_20_steps_in_mujoco():
     assert len(mj.step_periods) >= 20
     assert np.mean(mj.step_lengths[-10:]) == pytest.approx(gait.step_length, rel=0.01)
     assert 1.0 <= np.mean(mj.step_periods[-10:]) / gait.step_period <= 1.10
+
+
+def test_within_every_limit_of_the_actuator_the_8_year_old_still_walks():
+    """With the actuator's limits as constraints (21.1 N m peak, 144 W, 5.9 N m per motor over
+    a stride) the 8-year-old's device-mode gait still exists: the exoskeleton alone supplies
+    it, the child nothing, it stays contact-valid and MuJoCo walks it 20 steps."""
+    child = pedexo.Child.from_age(8)
+    fit = pedexo.fit_exoskeleton(child)
+    model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
+    limits = {"torque_limit": 21.1, "motor_power": 144.0, "motor_continuous_torque": 5.9}
+    gait = pedexo.optimize_gait(model, child, fit=fit, options=GaitOptions.device(**limits))
+    share = pedexo.assistance(gait)
+    np.testing.assert_allclose(share.child_peak, 0.0, atol=1e-6)
+    assert share.met and gait.contact_valid()
+    assert np.max(np.abs(gait.u * gait.dq[:, 1:5])) <= 144.0 * (1 + 1e-6)
+    walk = pedexo.simulate(model, gait, duration=12.0, engine="mujoco")
+    assert walk.completed and len(walk.step_periods) >= 20, walk.failure_detail

@@ -215,3 +215,26 @@ def test_a_build_another_process_compiles_is_loaded_when_it_appears(tmp_path, mo
     np.testing.assert_array_equal(c.q, vm[0].q)
     np.testing.assert_array_equal(c.u, vm[0].u)
     clear_problem_cache()
+
+
+def test_the_motor_limits_are_rows_of_both_builds():
+    """``motor_power`` and ``motor_continuous_torque`` bound each joint's |u q̇| at every point
+    and each motor's RMS over a stride: the parametric build and the direct one give the same
+    gait with both limits active, and the gait meets them by its own samples (the power) and
+    by Gait.rms_torques's trapezoid (the RMS)."""
+    options = GaitOptions.device(
+        min_liftoff_margin=None, motor_power=80.0, motor_continuous_torque=7.0
+    )
+    child, model = setup(8, "rocker")
+    gait = GaitProblem(options).solve(model, child)
+    tr, sol, stats = direct_solution(model, child, options=options)
+    assert stats["success"]
+    T, Z = tr.unpack(sol["x"])
+    assert_same_gait(gait, T, Z)
+    power = np.abs(gait.u * gait.dq[:, 1:5]).max(axis=0)
+    rms = gait.rms_torques()
+    motor = np.sqrt((rms[:2] ** 2 + rms[2:] ** 2) / 2)  # hip, knee: stance then swing
+    assert power.max() == pytest.approx(80.0, rel=1e-6)
+    assert motor[0] == pytest.approx(7.0, rel=1e-6) and motor[1] <= 7.0
+    active = gait.stats["active_constraints"]
+    assert "motor_power[1] (upper)" in active and "motor_rms_hip (upper)" in active

@@ -47,7 +47,6 @@ def test_casadis_blas_is_held_at_one_thread():
     x = ca.MX.sym("x")
     options = {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}}
     ca.nlpsol("probe", "ipopt", {"x": x, "f": (x - 1) ** 2}, options)  # loads the plugin
-    pin_blas_threads.cache_clear()
     pin_blas_threads()
     found = [
         info
