@@ -20,7 +20,7 @@ import numpy as np
 
 from .conventions import ACTUATED_LABELS as JOINTS
 from .fitting import Child, FrameFit, combined_links
-from .gait import Gait, NormativeComparison, Spatiotemporal, compare_to_normative
+from .gait import Gait, NormativeComparison, Spatiotemporal, assistance, compare_to_normative
 from .paper import PAPER
 from .report import continuous_rating_note, format_table, is_paper_child, peak_rating_note
 from .simulation import PoincareResult, Simulation
@@ -108,6 +108,7 @@ def walk_figures(
         "spectral_radius": stability.spectral_radius if stability is not None else None,
         "stable": stability.stable if stability is not None else None,
         "normative": _normative_figures(compare_to_normative(gait)),
+        "assistance": assistance(gait).to_dict() if gait.child.get("mass") else None,
     }
     if mujoco is not None:
         last = min(10, len(mujoco.step_periods), len(periods))
@@ -277,6 +278,7 @@ def _section6_rows(
             f"normative {normative_bw:.2f}; the feet issue's target <= 1.4",
         )
     )
+    rows += _assistance_rows(row)
     if any("mujoco" in f for f in modes):
         rows.append(
             row(
@@ -295,6 +297,34 @@ def _section6_rows(
             )
         )
         rows.append(row("MuJoCo step length / rigid", lambda f: _ratio(f, "length")))
+    return rows
+
+
+def _assistance_rows(row: Callable[..., list[object]]) -> list[list[object]]:
+    """What the exoskeleton supplies per joint within its motors and what the child must
+    (:func:`pedexo.gait.assistance`, each mode's gait)."""
+
+    def share(key: str, i: int) -> Callable[[dict[str, Any]], Any]:
+        return lambda f: f["assistance"][key][i] if f.get("assistance") else None
+
+    rows = [
+        row(
+            f"exoskeleton supplies, {joint}: peak (N m)",
+            share("exo_peak", i),
+            None,
+            "of the optimized gait's torque, within the motor (21.1 N m, 144 W, 5.9 N m RMS)",
+        )
+        for i, joint in enumerate(JOINTS)
+    ]
+    rows += [
+        row(
+            f"child supplies, {joint}: peak / normative",
+            share("child_ratio", i),
+            None,
+            "the rest of the optimized gait's torque, over the child's normative peak moment",
+        )
+        for i, joint in enumerate(JOINTS)
+    ]
     return rows
 
 

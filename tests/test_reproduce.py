@@ -63,6 +63,8 @@ def test_table_has_the_papers_numbers_beside_pedexos(run):
         "peak moment / normative, stance knee",
         "peak vertical ground force (child body weights)",
         "peak torque",
+        "exoskeleton supplies, stance hip: peak (N m)",
+        "child supplies, swing knee: peak / normative",
     ):
         assert words in table, words
     assert f"{PAPER['optimized_period']:g}" in table and "21.42" in table
