@@ -59,7 +59,7 @@ from .gait import Gait
 from .options import GaitOptions
 from .parametric import Bounds, ParametricTranscription
 from .reference import reference_gait
-from .solver import Report, active_constraints, run, violations
+from .solver import Report, active_constraints, bounds_reached, run, violations
 from .spatiotemporal import spatiotemporal
 from .verification import verify_open_loop
 
@@ -407,10 +407,17 @@ class GaitProblem:
                     if status in _INFEASIBLE
                     else f"; the {limits} possibly the cause"
                 )
+            reached = bounds_reached(g, bounds.lbg, bounds.ubg, tr.names)
+            at_bounds = ", ".join(f"{family} x{rows}" for family, rows in reached)
             raise SolverError(
                 f"gait optimization failed: IPOPT status {status!r} after "
                 f"{stats.get('iter_count', '?')} iterations"
                 + (f"; largest constraint violations: {details}" if details else "")
+                + (
+                    f"; inequalities on or past their bounds there: {at_bounds}"
+                    if at_bounds
+                    else ""
+                )
                 + hint,
                 status=status,
                 details=details,

@@ -27,6 +27,7 @@ __all__ = [
     "MUMPS_BLAS_THREADS",
     "Progress",
     "active_constraints",
+    "bounds_reached",
     "interrupts_noted",
     "ipopt_options",
     "pin_blas_threads",
@@ -194,6 +195,31 @@ def violations(
     amount = np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)
     order = np.argsort(-amount)[:top]
     return [(names[i], float(amount[i])) for i in order if amount[i] > 0]
+
+
+def bounds_reached(
+    g: np.ndarray,
+    lbg: np.ndarray,
+    ubg: np.ndarray,
+    names: Sequence[str],
+    tol: float = 1e-6,
+    top: int = 6,
+) -> list[tuple[str, int]]:
+    """The inequality families on or past a bound at the constraint values ``g`` (a failed
+    solve's last iterate), most rows first: [("family (lower|upper)", rows)]. Equalities are
+    left out, a family being a name without its point index; ``tol`` is relative."""
+    g = np.asarray(g, dtype=float).ravel()
+    low, high = np.asarray(lbg, dtype=float), np.asarray(ubg, dtype=float)
+    inequality = low != high
+    with np.errstate(invalid="ignore"):
+        at_low = inequality & np.isfinite(low) & (g <= low + tol * np.maximum(1.0, np.abs(low)))
+        at_high = inequality & np.isfinite(high) & (g >= high - tol * np.maximum(1.0, np.abs(high)))
+    counts: dict[str, int] = {}
+    for side, rows in (("lower", at_low), ("upper", at_high)):
+        for i in np.flatnonzero(rows).tolist():
+            family = f"{names[i].split('@')[0]} ({side})"
+            counts[family] = counts.get(family, 0) + 1
+    return sorted(counts.items(), key=lambda item: (-item[1], item[0]))[:top]
 
 
 def active_constraints(

@@ -130,3 +130,16 @@ def test_within_every_limit_of_the_actuator_the_8_year_old_still_walks():
     assert np.max(np.abs(gait.u * gait.dq[:, 1:5])) <= 144.0 * (1 + 1e-6)
     walk = pedexo.simulate(model, gait, duration=12.0, engine="mujoco")
     assert walk.completed and len(walk.step_periods) >= 20, walk.failure_detail
+
+
+def test_a_fast_step_fails_in_device_mode_at_the_sole():
+    """README: at Fast speed no device-mode gait of the 8-year-old stays on the sole (a faster
+    step needs the heel rise of an ankle); the failure names the bounds it ran into."""
+    child = pedexo.Child.from_age(8)
+    fit = pedexo.fit_exoskeleton(child)
+    model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
+    with pytest.raises(pedexo.SolverError, match="Maximum_Iterations_Exceeded") as failed:
+        pedexo.optimize_gait(
+            model, child, "Fast", fit=fit, options=GaitOptions.device(max_iter=150)
+        )
+    assert "on or past their bounds there: sole_contact (upper)" in str(failed.value)

@@ -8,9 +8,10 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import threadpoolctl
 
-from pedexo.gait.solver import MUMPS_BLAS_THREADS, pin_blas_threads
+from pedexo.gait.solver import MUMPS_BLAS_THREADS, bounds_reached, pin_blas_threads
 
 # 80 iterations of the 7-year-old's Very Fast device-mode step (which does not converge): with
 # CasADi's OpenBLAS left at 2 threads its violations end 0.685 / 0.623, at 1 thread 0.678 / 0.633
@@ -54,3 +55,18 @@ def test_casadis_blas_is_held_at_one_thread():
         if os.path.basename(info["filepath"]).startswith("libcasadi-tp-openblas")
     ]
     assert found and all(info["num_threads"] == MUMPS_BLAS_THREADS for info in found)
+
+
+def test_bounds_reached_counts_the_inequalities_on_or_past_a_bound():
+    inf = np.inf
+    g = np.array([0.0, 1.0, 2.0, 5.0, -1.0, 0.0])
+    lbg = np.array([0.0, 0.0, 0.0, -inf, 0.0, 0.0])
+    ubg = np.array([0.0, 1.0, 3.0, 4.0, inf, 3.0])
+    names = ["dynamics[0]@0", "a@0", "a@1", "b", "c@0", "a@2"]
+    assert bounds_reached(g, lbg, ubg, names) == [
+        ("a (lower)", 1),
+        ("a (upper)", 1),
+        ("b (upper)", 1),
+        ("c (lower)", 1),
+    ]
+    assert bounds_reached(g, lbg, ubg, names, top=1) == [("a (lower)", 1)]
