@@ -13,7 +13,7 @@ from ._files import check_output_path
 from .cli_common import Output, number, with_json
 from .cli_options import number as finite_or_text
 from .cli_options import optional_number
-from .errors import InvalidInputError, OutOfRangeError
+from .errors import InvalidInputError
 from .gait import (
     Assistance,
     Gait,
@@ -22,6 +22,7 @@ from .gait import (
     assistance,
     compare_to_normative,
 )
+from .gait.budget import check_share_inputs
 
 __all__ = [
     "add_assistance_arguments",
@@ -116,9 +117,8 @@ def assistance_of(gait: Gait, args: argparse.Namespace) -> Assistance | None:
 
 def check_assistance_arguments(args: argparse.Namespace) -> None:
     """Refuse a bad ``--assist-fraction`` or ``--child-capacity`` before any work."""
-    OutOfRangeError.check("--assist-fraction", args.assist_fraction, 0.0, 1.0, "")
-    if args.child_capacity is not None:
-        OutOfRangeError.check("--child-capacity", args.child_capacity, 0.0, 10.0, "")
+    flags = ("--assist-fraction", "--child-capacity")
+    check_share_inputs(args.assist_fraction, args.child_capacity, flags)
 
 
 def _cmd_normative(args: argparse.Namespace) -> int:

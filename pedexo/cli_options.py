@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 
 from .errors import InvalidInputError, NumberText, PedexoError
-from .gait.options import MODES, GaitOptions
+from .gait.options import DEFAULT_MODE, MODES, GaitOptions
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -57,8 +57,9 @@ def mode_options() -> dict[str, GaitOptions]:
 
 
 def add_mode_argument(p: argparse.ArgumentParser, help: str = MODE_HELP) -> None:
-    """``--mode {device,point,paper}`` (default device; :data:`pedexo.gait.MODES`)."""
-    p.add_argument("--mode", choices=MODES, default="device", help=help)
+    """``--mode {device,point,paper}`` (:data:`pedexo.gait.MODES`; default
+    :data:`~pedexo.gait.DEFAULT_MODE`)."""
+    p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE, help=help)
 
 
 def field_help(cls: type) -> dict[str, str]:

@@ -20,7 +20,14 @@ import numpy as np
 
 from .conventions import ACTUATED_LABELS as JOINTS
 from .fitting import Child, FrameFit, combined_links
-from .gait import Gait, NormativeComparison, Spatiotemporal, assistance, compare_to_normative
+from .gait import (
+    Gait,
+    MotorBudget,
+    NormativeComparison,
+    Spatiotemporal,
+    assistance,
+    compare_to_normative,
+)
 from .paper import PAPER
 from .report import continuous_rating_note, format_table, is_paper_child, peak_rating_note
 from .simulation import PoincareResult, Simulation
@@ -307,12 +314,15 @@ def _assistance_rows(row: Callable[..., list[object]]) -> list[list[object]]:
     def share(key: str, i: int) -> Callable[[dict[str, Any]], Any]:
         return lambda f: f["assistance"][key][i] if f.get("assistance") else None
 
+    motor = MotorBudget.actuator()
+    limits = f"{motor.peak:g} N m, {motor.power:g} W, {motor.continuous:g} N m RMS"
+
     rows = [
         row(
             f"exoskeleton supplies, {joint}: peak (N m)",
             share("exo_peak", i),
             None,
-            "of the optimized gait's torque, within the motor (21.1 N m, 144 W, 5.9 N m RMS)",
+            f"of the optimized gait's torque, within the motor ({limits})",
         )
         for i, joint in enumerate(JOINTS)
     ]

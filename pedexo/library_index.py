@@ -32,6 +32,7 @@ from .dynamics import BipedModel
 from .errors import InvalidInputError, PedexoError, SolverError
 from .fitting import Child, actuator, fit_exoskeleton
 from .gait import (
+    DEFAULT_MODE,
     MODE_FEET,
     MODES,
     SPEEDS,
@@ -42,7 +43,7 @@ from .gait import (
     spatiotemporal,
 )
 from .gait.schwartz import check_speed
-from .report import RATING_TOLERANCE
+from .report import within_rating
 from .simulation import default_controller, poincare_analysis
 from .simulation.stability import STABILITY_TOLERANCES
 
@@ -271,7 +272,7 @@ def check_children(
 FEET = ("point", "rocker")
 """The feet an option set's ``foot`` may name (default: its mode's, :data:`MODE_FEET`)."""
 
-DEFAULT_OPTION_SET: dict[str, Any] = {"name": "device", "mode": "device"}
+DEFAULT_OPTION_SET: dict[str, Any] = {"name": DEFAULT_MODE, "mode": DEFAULT_MODE}
 """The option set of a library that names none: device mode (:data:`pedexo.gait.MODES`)."""
 
 LIBRARY_MAX_ITER = 150
@@ -287,7 +288,7 @@ def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]
     (one of :data:`MODES`, default ``"device"``) with its other keys but ``name``, ``mode``
     and ``foot`` as overrides, and ``max_iter`` :data:`LIBRARY_MAX_ITER` unless it names one; the
     foot is the mode's unless it names one. An error names the first bad key."""
-    mode = option_set.get("mode", "device")
+    mode = option_set.get("mode", DEFAULT_MODE)
     if mode not in MODES:
         raise InvalidInputError("option set mode", mode, f"one of {', '.join(MODES)}")
     foot = option_set.get("foot", MODE_FEET[mode])
@@ -426,9 +427,12 @@ def _gait_columns(row: dict[str, Any], gait: Gait) -> None:
         row[f"rms_torque_{motor}"] = float(math.sqrt((rms[a] ** 2 + rms[b] ** 2) / 2))
         row[f"peak_torque_{motor}_ratio"] = row[f"peak_torque_{motor}"] / act.peak_torque
         row[f"rms_torque_{motor}_ratio"] = row[f"rms_torque_{motor}"] / act.continuous_torque
-    within = 1.0 + RATING_TOLERANCE  # a torque bounded at the rating meets it to IPOPT's tol
-    row["within_peak_rating"] = all(row[f"peak_torque_{m}_ratio"] <= within for m in _MOTORS)
-    row["within_continuous_rating"] = all(row[f"rms_torque_{m}_ratio"] <= within for m in _MOTORS)
+    row["within_peak_rating"] = all(
+        within_rating(row[f"peak_torque_{m}"], act.peak_torque) for m in _MOTORS
+    )
+    row["within_continuous_rating"] = all(
+        within_rating(row[f"rms_torque_{m}"], act.continuous_torque) for m in _MOTORS
+    )
     share = assistance(gait)
     for i, j in enumerate(ACTUATED):
         row[f"exo_peak_{j}"] = float(share.exo_peak[i])

@@ -32,6 +32,7 @@ __all__ = [
     "parameter_tables",
     "peak_rating_note",
     "stability_table",
+    "within_rating",
 ]
 
 
@@ -80,7 +81,7 @@ def peak_rating_note(peak: float) -> str:
     rating = actuator().peak_torque
     if not math.isfinite(peak):
         return ""
-    return f"{'within' if _within(peak, rating) else 'EXCEEDS'} actuator peak {rating:g}"
+    return f"{'within' if within_rating(peak, rating) else 'EXCEEDS'} actuator peak {rating:g}"
 
 
 def continuous_rating_note(rms: float) -> str:
@@ -88,10 +89,11 @@ def continuous_rating_note(rms: float) -> str:
     rating = actuator().continuous_torque
     if not math.isfinite(rms):
         return ""
-    return f"{'within' if _within(rms, rating) else 'EXCEEDS'} continuous {rating:g}"
+    return f"{'within' if within_rating(rms, rating) else 'EXCEEDS'} continuous {rating:g}"
 
 
-def _within(value: float, rating: float) -> bool:
+def within_rating(value: float, rating: float) -> bool:
+    """A torque [N·m] within its rating, to :data:`RATING_TOLERANCE`."""
     return value <= rating * (1.0 + RATING_TOLERANCE)
 
 

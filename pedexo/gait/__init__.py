@@ -24,7 +24,7 @@ from .gait import Gait
 from .manifold import Manifold
 from .normative import NormativeComparison, NormativeOptions, compare_to_normative
 from .optimization import optimize_gait
-from .options import MODE_FEET, MODES, GaitOptions
+from .options import DEFAULT_MODE, MODE_FEET, MODES, GaitOptions
 from .problem import GaitProblem
 from .reference import ReferenceGait, reference_gait
 from .schwartz import SPEEDS
@@ -32,6 +32,7 @@ from .spatiotemporal import Spatiotemporal, spatiotemporal
 from .verification import torque_profile, verify_open_loop
 
 __all__ = [
+    "DEFAULT_MODE",
     "MODES",
     "MODE_FEET",
     "SPEEDS",

@@ -39,6 +39,7 @@ __all__ = [
     "MotorBudget",
     "assistance",
     "assistance_share",
+    "check_share_inputs",
     "motor_mean_squares",
     "normative_moments",
     "normative_peaks",
@@ -237,9 +238,7 @@ def assistance(
         OutOfRangeError: ``fraction`` outside [0, 1] or ``child_capacity`` outside [0, 10].
         InvalidInputError: the gait records no child's mass.
     """
-    OutOfRangeError.check("fraction", fraction, 0.0, 1.0, "")
-    if child_capacity is not None:
-        OutOfRangeError.check("child_capacity", child_capacity, 0.0, 10.0, "")
+    check_share_inputs(fraction, child_capacity)
     mass = gait.child.get("mass")
     if mass is None:
         raise InvalidInputError("mass", None, "a child's mass: the gait records none")
@@ -261,6 +260,18 @@ def assistance(
         normative_peak=normative_peaks(speed) * float(mass),
         joint_speed_peak=np.max(np.abs(omega), axis=0),
     )
+
+
+def check_share_inputs(
+    fraction: float,
+    child_capacity: float | None,
+    names: tuple[str, str] = ("fraction", "child_capacity"),
+) -> None:
+    """Refuse an assistance ``fraction`` outside [0, 1] or a ``child_capacity`` outside [0, 10]
+    (:func:`assistance`), each error naming the value by ``names`` (a command's flags)."""
+    OutOfRangeError.check(names[0], fraction, 0.0, 1.0, "")
+    if child_capacity is not None:
+        OutOfRangeError.check(names[1], child_capacity, 0.0, 10.0, "")
 
 
 def motor_mean_squares(u: Any, tau: np.ndarray) -> Any:

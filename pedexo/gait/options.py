@@ -14,7 +14,7 @@ from ..conventions import DEFAULT_GROUND_FRICTION
 from ..errors import InvalidInputError, OutOfRangeError
 from .budget import normative_peaks, normative_torque_weights
 
-__all__ = ["DEVICE_REFERENCE_MASS", "METHODS", "MODES", "MODE_FEET", "GaitOptions"]
+__all__ = ["DEFAULT_MODE", "DEVICE_REFERENCE_MASS", "METHODS", "MODES", "MODE_FEET", "GaitOptions"]
 
 METHODS = ("hermite-simpson", "trapezoidal", "radau")
 """The collocation schemes of :mod:`pedexo.gait.collocation`."""
@@ -29,6 +29,9 @@ MODES = ("device", "point", "paper")
 ``library``): rocker feet and :meth:`GaitOptions.device`, a child's torques and ground forces;
 ``point``: point feet and the default :class:`GaitOptions` (the contact-valid point-foot gait);
 ``paper``: point feet and :meth:`GaitOptions.paper` (the paper's setting)."""
+
+DEFAULT_MODE = "device"
+"""The mode of the design commands and of a library option set that names none."""
 
 MODE_FEET = {"device": "rocker", "point": "point", "paper": "point"}
 """The foot of each mode (``BipedModel.from_child(..., foot=MODE_FEET[mode])``)."""

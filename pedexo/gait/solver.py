@@ -212,14 +212,27 @@ def bounds_reached(
     low, high = np.asarray(lbg, dtype=float), np.asarray(ubg, dtype=float)
     inequality = low != high
     with np.errstate(invalid="ignore"):
-        at_low = inequality & np.isfinite(low) & (g <= low + tol * np.maximum(1.0, np.abs(low)))
-        at_high = inequality & np.isfinite(high) & (g >= high - tol * np.maximum(1.0, np.abs(high)))
-    counts: dict[str, int] = {}
-    for side, rows in (("lower", at_low), ("upper", at_high)):
+        at_low = inequality & np.isfinite(low) & (g <= low + _slack(low, tol))
+        at_high = inequality & np.isfinite(high) & (g >= high - _slack(high, tol))
+    counts = _count_families(names, (("lower", at_low), ("upper", at_high)), {})
+    return sorted(counts.items(), key=lambda item: (-item[1], item[0]))[:top]
+
+
+def _slack(bound: np.ndarray, tol: float) -> np.ndarray:
+    """How near a bound counts as on it: ``tol`` relative, absolute below 1."""
+    return tol * np.maximum(1.0, np.abs(bound))
+
+
+def _count_families(
+    names: Sequence[str], sides: Sequence[tuple[str, np.ndarray]], counts: dict[str, int]
+) -> dict[str, int]:
+    """``counts`` with the rows selected per side added by family, ``"name (side)"``: a row's
+    name without its point index (``normal_force@3`` → ``normal_force (upper)``)."""
+    for side, rows in sides:
         for i in np.flatnonzero(rows).tolist():
             family = f"{names[i].split('@')[0]} ({side})"
             counts[family] = counts.get(family, 0) + 1
-    return sorted(counts.items(), key=lambda item: (-item[1], item[0]))[:top]
+    return counts
 
 
 def active_constraints(
@@ -241,13 +254,8 @@ def active_constraints(
         floor = 1e-8 * max(1.0, float(np.max(np.abs(lam))) if lam.size else 1.0)
         fixed = low == high
         with np.errstate(invalid="ignore"):
-            at_low = np.isfinite(low) & (np.abs(values - low) <= tol * np.maximum(1.0, np.abs(low)))
-            at_high = np.isfinite(high) & (
-                np.abs(values - high) <= tol * np.maximum(1.0, np.abs(high))
-            )
+            at_low = np.isfinite(low) & (np.abs(values - low) <= _slack(low, tol))
+            at_high = np.isfinite(high) & (np.abs(values - high) <= _slack(high, tol))
         live = ~fixed & (np.abs(lam) > floor)
-        for i in np.flatnonzero(live & (at_low | at_high)).tolist():
-            side = "lower" if at_low[i] else "upper"
-            key = f"{names[i].split('@')[0]} ({side})"
-            out[key] = out.get(key, 0) + 1
+        _count_families(names, (("lower", live & at_low), ("upper", live & at_high & ~at_low)), out)
     return dict(sorted(out.items()))
