@@ -1,6 +1,8 @@
 """The two-domain gait (finite double support after each heel strike) on rocker feet, under
 the device-mode options: optimized, walked closed loop on the rigid model in both domains,
-and walked in MuJoCo on the same URDF.
+and walked in MuJoCo on the same URDF, with its two-domain controller
+(:class:`pedexo.simulation.two_domain_control.TwoDomainController`; the rigid walk also with
+:class:`~pedexo.simulation.FeedforwardPD` alone, the single-domain default, for comparison).
 
 For each age it prints the optimizer's step (period, double-support share, peak moments over
 the normative peaks × mass, angle RMS to the reference, peak vertical force of each foot in
@@ -27,6 +29,7 @@ from pedexo.gait.budget import normative_peaks
 from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
 from pedexo.simulation.double_support import simulate_double_support
 from pedexo.simulation.double_support_stability import double_support_stability
+from pedexo.simulation.two_domain_control import TwoDomainController
 
 
 def main(ages: list[float], duration: float, stability: bool) -> None:
@@ -57,10 +60,21 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
         )
         print(f"  active: {g.stats['active_constraints']}")
         started = time.perf_counter()
-        sim = simulate_double_support(model, g.gait, duration=duration, rtol=1e-8, atol=1e-10)
+        plain = simulate_double_support(model, g.gait, duration=duration, rtol=1e-8, atol=1e-10)
+        print(
+            f"  rigid closed loop, FeedforwardPD alone: {plain.outcome} after "
+            f"{len(plain.step_periods)} steps"
+            + (
+                f" at {plain.failure_time:.3f} s: {plain.failure_detail}"
+                if not plain.completed
+                else ""
+            )
+        )
+        started = time.perf_counter()
+        sim = simulate_double_support(model, g, duration=duration, rtol=1e-8, atol=1e-10)
         ds = sim.stats["double_support"]
         print(
-            f"  rigid two-domain closed loop ({time.perf_counter() - started:.1f} s): "
+            f"  rigid closed loop, TwoDomainController ({time.perf_counter() - started:.1f} s): "
             f"{sim.outcome} after {len(sim.step_periods)} steps"
             + (f" at {sim.failure_time:.3f} s: {sim.failure_detail}" if not sim.completed else "")
         )
@@ -69,10 +83,14 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
         slips = [round(s["normal_force"], 2) for s in ds["liftoff_slips"]]
         print(f"    trailing normal force where it reached the cone's edge {slips} N")
         print(f"    peak vertical force of both feet {ds['max_vertical_force_bw']:.2f} BW")
+        print(
+            f"    peak |u| {np.round(np.abs(sim.u).max(axis=0), 1).tolist()} N m (optimized "
+            f"{np.round(np.abs(g.gait.u).max(axis=0), 1).tolist()})"
+        )
         if stability:
             started = time.perf_counter()
             try:
-                r = double_support_stability(model, g.gait, integrator="DOP853")
+                r = double_support_stability(model, g, integrator="DOP853")
                 print(
                     f"  return map ({time.perf_counter() - started:.0f} s, finite differences): "
                     f"spectral radius {r.spectral_radius:.3f}, |eigenvalues| "
@@ -81,10 +99,13 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
                 )
             except pedexo.PedexoError as error:
                 print(f"  return map: {error}")
-        mj = pedexo.simulate(model, g.gait, engine="mujoco", duration=12.0, ground_friction=0.6)
+        controller = TwoDomainController(g, model)
+        mj = pedexo.simulate(
+            model, g.gait, controller, engine="mujoco", duration=12.0, ground_friction=0.6
+        )
         times = np.array(mj.stats["trailing_contact_times"], dtype=float)
         print(
-            f"  MuJoCo: {mj.outcome} after {len(mj.step_periods)} steps"
+            f"  MuJoCo, TwoDomainController: {mj.outcome} after {len(mj.step_periods)} steps"
             + (f" ({mj.failure_detail})" if not mj.completed else "")
         )
         print(f"    trailing foot on the ground after each touchdown {np.round(times, 4)} s")
@@ -93,6 +114,7 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
                 f"    step periods: mean {np.mean(mj.step_periods):.3f} s (designed "
                 f"{g.step_period:.3f} s), last {np.round(mj.step_periods[-3:], 3).tolist()} s"
             )
+        print(f"    peak |u| {np.round(np.abs(mj.u).max(axis=0), 1).tolist()} N m")
         print(flush=True)
 
 

@@ -70,16 +70,15 @@ def device_gait(age: float = 8):
 @functools.cache
 def two_domain_gait(age: float = 8):
     """The two-domain gait (double support after the heel strike) of rocker feet under the
-    device-mode options, with its model (built once per session): on the rocker of 0.20 H
-    that ``docs/double_support_results.txt`` studies (on the default 0.18 H arc the closed
-    loop's trailing foot slips at lift-off), both contacts held on their soles."""
+    device-mode options, with its model (built once per session): the default arc, both
+    contacts held on their soles, as ``docs/double_support_results.txt`` studies it."""
     from pedexo.dynamics.biped import BipedModel
     from pedexo.gait import GaitOptions
     from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
 
     child = pedexo.Child.from_age(age)
     fit = pedexo.fit_exoskeleton(child)
-    model = BipedModel.from_child(child, fit, foot="rocker", rocker_radius=0.20 * child.height)
+    model = BipedModel.from_child(child, fit, foot="rocker")
     options = DoubleSupportOptions(gait=GaitOptions.device())
     return model, optimize_multidomain_gait(model, child, fit=fit, options=options)
 

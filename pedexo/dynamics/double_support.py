@@ -168,6 +168,20 @@ class DoubleSupportModel:
             drift.append(a[[0, 2]])
         return Me, he, np.vstack(rows), np.concatenate(drift), qe, dqe
 
+    def torque_response(self, q, dq, u) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The double-support solution and its derivative in the torques: (sol (11), S (11 × 4),
+        q_e (7), q̇_e (7)) with sol = (q̈_e (7) [m/s², rad/s²], F_l (2), F_t (2) [N]) under the
+        torques u (4) [N·m] and S = ∂sol/∂u (the solution is affine in u); q_e, q̇_e the
+        extended state (hip x, z, then q)."""
+        Me, he, J, drift, qe, dqe = self._terms(np.asarray(q, float), np.asarray(dq, float))
+        K = np.block([[Me, -J.T], [J, np.zeros((4, 4))]])
+        rhs = np.zeros((11, 5))
+        rhs[:7, 0] = self.B_e @ np.asarray(u, float) - he
+        rhs[7:, 0] = -drift
+        rhs[:7, 1:] = self.B_e
+        out = np.linalg.solve(K, rhs)
+        return out[:, 0], out[:, 1:], qe, dqe
+
     def forward(self, q, dq, u) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q̈ (5), F_l (2), F_t (2)) of the double-support domain under torques u (4)."""
         Me, he, J, drift, _, _ = self._terms(np.asarray(q, float), np.asarray(dq, float))
@@ -175,6 +189,52 @@ class DoubleSupportModel:
         rhs = np.concatenate([self.B_e @ np.asarray(u, float) - he, -drift])
         sol = np.linalg.solve(K, rhs)
         return sol[2:7], sol[7:9], sol[9:11]
+
+    def load_split(
+        self, q, dq, u, friction: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u', F_l (2), F_t (2) [N]): torques u' = u + α n that move the biped in double
+        support exactly as u does, with the horizontal ground force shared between the feet as
+        below, and the feet's forces under u'.
+
+        Four actuators on three degrees of freedom leave one torque direction n (4,) that moves
+        nothing: it only squeezes or spreads the feet, an internal force along the line between
+        the contact points, horizontal on level ground. The normal forces and the total
+        horizontal force H = F_l,x + F_t,x are fixed by the motion; α sets how H is shared.
+
+        * ``friction`` None: ``F_t,x = H F_t,z / (F_l,z + F_t,z)``, both feet at the same
+          friction ratio |H| / (F_l,z + F_t,z), the smallest that any split can give the more
+          used of the two cones.
+        * ``friction`` μ: the smallest |α| that puts both feet inside the cone |F_x| ≤ μ F_z
+          (α = 0 when u already does); where no split can (|H| > μ (F_l,z + F_t,z)), the
+          equal ratios above.
+
+        Either way a trailing foot's tangential force falls to zero with its normal force. With
+        no normal force on either foot, u is returned unchanged.
+        """
+        u = np.asarray(u, float)
+        sol, S, _, _ = self.torque_response(q, dq, u)
+        return self.split(u, sol, S, friction)
+
+    def split(
+        self, u: np.ndarray, sol: np.ndarray, S: np.ndarray, friction: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`load_split` of the :meth:`torque_response` ``(sol, S)`` at u."""
+        n = np.linalg.svd(S[:7])[2][-1]  # the torques that move nothing
+        response = S @ n
+        (Flx, Flz), (Ftx, Ftz) = sol[7:9], sol[9:11]
+        normal, d = Flz + Ftz, float(response[9])
+        if normal <= 0 or abs(d) < 1e-9:
+            return u, sol[7:9], sol[9:11]
+        alpha = ((Flx + Ftx) * Ftz / normal - Ftx) / d
+        if friction is not None:
+            # the shift f = α d of F_t,x (and −f of F_l,x) that keeps both inside their cones
+            low = max(-friction * Ftz - Ftx, Flx - friction * Flz)
+            high = min(friction * Ftz - Ftx, Flx + friction * Flz)
+            if low <= high:
+                alpha = min(max(0.0, low), high) / d
+        sol = sol + alpha * response
+        return u + alpha * n, sol[7:9], sol[9:11]
 
     def trailing_foot(self, q) -> np.ndarray:
         """E(q) (2) [m]: the trailing foot relative to the leading one."""

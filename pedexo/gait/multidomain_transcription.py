@@ -46,6 +46,11 @@ class DoubleSupportOptions:
         liftoff_checks: fractions of the last double-support interval at which the trailing
             foot's force must push and stay inside the cone while it unloads (between the
             collocation points; empty: none).
+        min_touchdown_speed: [m/s] the least downward speed of the landing foot at the heel
+            strike. The periodic orbit must cross the switching surface transversally (HZD's
+            condition for a well-defined, smooth Poincaré map): at 0, the optimum of ages 6
+            and 11 grazed the ground (zero speed), and the closed loop's swing foot passed just
+            above it and never landed.
     """
 
     gait: GaitOptions = field(default_factory=GaitOptions)
@@ -56,6 +61,7 @@ class DoubleSupportOptions:
     budget: MotorBudget | None = None
     ds_tracking_weight: float = 1.0
     liftoff_checks: tuple[float, ...] = (0.75, 0.85, 0.92, 0.97)
+    min_touchdown_speed: float = 0.1
 
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
@@ -224,7 +230,7 @@ class MultiDomainTranscription:
         E_end = sym.swing_foot(qN)
         v_end = sym.swing_foot_velocity(qN, dqN)
         add(E_end[1], 0, 0, "swing_foot_on_ground")
-        add(v_end[1], -inf, 0, "swing_foot_descending")
+        add(v_end[1], -inf, -options.min_touchdown_speed, "swing_foot_descending")
         if o.max_touchdown_velocity is not None:
             vx, vz = (float(v) for v in o.max_touchdown_velocity)
             add(v_end[0], -vx, vx, "touchdown_velocity_x")

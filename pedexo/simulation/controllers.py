@@ -20,6 +20,10 @@ Optional parts of the protocol, which :func:`pedexo.simulate` uses when present:
 * ``reset()``: called once before a simulation starts; ``on_impact(x_minus, x_plus)``: called
   after every impact with the pre- and post-impact (relabelled) states (10,). For controllers
   with memory; the laws here have none.
+* ``on_contact(double_support)``: called before each torque request by the two-domain
+  simulators (:func:`~pedexo.simulation.double_support.simulate_double_support`, and MuJoCo from
+  the trailing foot's contact): whether both feet are on the ground, as a foot switch reports
+  it (:class:`~pedexo.simulation.two_domain_control.TwoDomainController` uses it).
 * ``describe()``: a JSON-ready summary (name, gains) stored in result files.
 * Derivatives, for the Poincaré analysis's exact sensitivities
   (:mod:`pedexo.simulation.sensitivity`): a :class:`PhaseController` may give

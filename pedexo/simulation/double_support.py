@@ -26,6 +26,9 @@ The controller is the same callable in both domains (the default
 :class:`~pedexo.simulation.controllers.FeedforwardPD` of the concatenated gait tracks the double
 support's samples by phase too). With four actuators on three degrees of freedom the PD part
 of the torques shifts load between the feet; the events above say when that breaks a contact.
+A controller with ``on_contact(double_support)`` is told the domain before each torque request;
+:class:`~pedexo.simulation.load_split.LoadSplitController` uses it to share the horizontal load
+between the feet by their normal forces.
 
 The integrator is SciPy's ``solve_ivp`` (``SimOptions.integrator``; ``"dopri5"`` means RK45),
 the reference Python path: no compiled loop, sampled control, pushes or reflected inertia
@@ -49,12 +52,14 @@ from ..dynamics.double_support import DoubleSupportModel
 from ..errors import InvalidInputError, PedexoError, SolverError
 from ..fitting import actuator, actuator_friction
 from ..gait import Gait
+from ..gait.double_support import MultiDomainGait
 from .controllers import Controller, default_controller
 from .options import SimOptions, as_sim_options
 from .result import RunRecord, Simulation, build_simulation
 from .sole import check_sole
+from .two_domain_control import TwoDomainController
 
-__all__ = ["TwoDomainLoop", "simulate_double_support"]
+__all__ = ["TwoDomainLoop", "simulate_double_support", "two_domain_inputs"]
 
 _SS, _DS = "single", "double"
 LIFTOFF_FORCE = 0.01
@@ -94,8 +99,12 @@ class TwoDomainLoop:
         self._last: tuple[Any, dict[str, Any]] = (None, {})
 
     # -- torques and dynamics -----------------------------------------------------------
-    def command(self, x: np.ndarray) -> np.ndarray:
-        """The motors' torque at x (saturated if asked) [N·m]."""
+    def command(self, x: np.ndarray, domain: str = _SS) -> np.ndarray:
+        """The motors' torque at x in ``domain`` (saturated if asked) [N·m]. A controller
+        with ``on_contact`` is told first whether both feet are down (as a foot switch would)."""
+        on_contact = getattr(self.controller, "on_contact", None)
+        if callable(on_contact):
+            on_contact(domain == _DS)
         u = np.asarray(self.controller(x[:5], x[5:]), dtype=float)
         if u.shape != (4,):
             raise InvalidInputError("controller output", u.shape, "4 torques")
@@ -120,7 +129,7 @@ class TwoDomainLoop:
 
     def _solve(self, domain: str, x: np.ndarray) -> dict[str, Any]:
         q, dq = x[:5], x[5:]
-        u = self.command(x)
+        u = self.command(x, domain)
         tau = self.joint_torque(x, u)
         dyn = self.pinned
         _, hip_rate = dyn.set_state(q, dq)  # the hip over the leading (stance) foot
@@ -290,9 +299,21 @@ def _pushes(impulse: np.ndarray, mu: float) -> bool:
     return bool(impulse[1] >= 0 and abs(impulse[0]) <= mu * impulse[1])
 
 
+def two_domain_inputs(
+    model: BipedModel, gait: MultiDomainGait | Gait, controller: Controller | None
+) -> tuple[Gait, Controller]:
+    """(the concatenated gait, the controller) of a two-domain walk: a
+    :class:`~pedexo.gait.double_support.MultiDomainGait` walks by default with its
+    :class:`~pedexo.simulation.two_domain_control.TwoDomainController` on ``model``, its
+    concatenated :class:`~pedexo.Gait` alone with :func:`default_controller`."""
+    if isinstance(gait, MultiDomainGait):
+        return gait.gait, TwoDomainController(gait, model) if controller is None else controller
+    return gait, default_controller(gait) if controller is None else controller
+
+
 def simulate_double_support(
     model: BipedModel,
-    gait: Gait,
+    gait: MultiDomainGait | Gait,
     controller: Controller | None = None,
     options: SimOptions | Mapping[str, Any] | None = None,
     *,
@@ -303,9 +324,12 @@ def simulate_double_support(
 
     Args:
         model: the simulated child + exoskeleton.
-        gait: the concatenated gait (``MultiDomainGait.gait``); its first sample, just after a
-            heel strike, is the initial state.
-        controller: ``u = controller(q, dq)``; default :func:`default_controller` (gait).
+        gait: the :class:`~pedexo.gait.double_support.MultiDomainGait`, or its concatenated
+            gait (``MultiDomainGait.gait``); the first sample, just after a heel strike, is
+            the initial state.
+        controller: ``u = controller(q, dq)``; default the two-domain gait's
+            :class:`~pedexo.simulation.two_domain_control.TwoDomainController`, or
+            :func:`default_controller` of a concatenated gait given alone.
         options: a :class:`SimOptions` (or a dict of its fields) with ``overrides`` applied;
             used: duration, saturate, friction, ground_friction, fall_pitch, fall_height,
             scuff_tolerance, min_phase_rate, check_stance_force, sample_time, rtol, atol,
@@ -326,7 +350,7 @@ def simulate_double_support(
             raise InvalidInputError(name, getattr(opts, name), "off for a two-domain simulation")
     if opts.engine != "pedexo":
         raise InvalidInputError("engine", opts.engine, "'pedexo' for a two-domain simulation")
-    controller = default_controller(gait) if controller is None else controller
+    gait, controller = two_domain_inputs(model, gait, controller)
     loop = TwoDomainLoop(model, controller, opts)
     x0 = np.concatenate([gait.q[0], gait.dq[0]])
     record, extra = _run(loop, x0, _DS if double_support else _SS)

@@ -7,7 +7,8 @@ single-domain analysis' :func:`~pedexo.simulation.newton.fixed_point`).
 A landing at zero velocity (which the two-domain optimizer can choose) makes the map non-smooth:
 any descent makes the trailing foot lift off at the strike, any ascent keeps it down, so the
 differences cross a change of contact mode; :func:`double_support_stability` says so instead of
-returning eigenvalues.
+returning eigenvalues (the optimizer's ``min_touchdown_speed``, 0.1 m/s by default, keeps its
+landings off zero).
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ import numpy as np
 from ..dynamics import BipedModel
 from ..errors import PedexoError, SolverError
 from ..gait import Gait
-from .controllers import Controller, default_controller
-from .double_support import TwoDomainLoop
+from ..gait.double_support import MultiDomainGait
+from .controllers import Controller
+from .double_support import TwoDomainLoop, two_domain_inputs
 from .newton import fixed_point
 from .options import SimOptions, as_sim_options
 
@@ -58,7 +60,7 @@ class TwoDomainStability:
 
 def double_support_stability(
     model: BipedModel,
-    gait: Gait,
+    gait: MultiDomainGait | Gait,
     controller: Controller | None = None,
     options: SimOptions | Mapping[str, Any] | None = None,
     *,
@@ -83,7 +85,7 @@ def double_support_stability(
     """
     opts = as_sim_options(options).replace(**{"rtol": 1e-10, "atol": 1e-12, **overrides})
     opts = opts.validated()
-    controller = default_controller(gait) if controller is None else controller
+    gait, controller = two_domain_inputs(model, gait, controller)
     loop = TwoDomainLoop(model, controller, opts)
     nominal: list[bool] = []  # the heel strike's mode at the first state
     steps: dict[bytes, tuple[float, float]] = {}  # (double support, period) by state

@@ -104,8 +104,18 @@ def run_ticks(
         rec.outcome, rec.failure_time, rec.detail = outcome, float(t), detail
 
     qfrc[:] = 0.0  # the motors' four dofs are the same either way; the rest stays zero
+    # a controller with on_contact is told at each tick whether both feet are down (the
+    # trailing foot's contact, as a foot switch reports it): a landing in front swaps the legs,
+    # so a swing foot on the ground is the trailing foot
+    report = getattr(controller, "on_contact", None)
+    swing_down = True
+    if callable(report):
+        mujoco.mj_forward(m, d)  # the contacts of the first state (it leaves the state as is)
+        swing_down = geom[1 - s] in d.contact.geom[d.contact.dist < 0].ravel().tolist()
     for _ in range(n_ticks):
         q, dq = w.pinned_state(LEGS[s])
+        if callable(report):
+            report(swing_down)
         u = np.asarray(controller(q, dq), dtype=float)
         if o.saturate:
             u = np.clip(u, -peak, peak)

@@ -105,3 +105,76 @@ def test_rocker_double_support_rolls_both_feet():
     assert np.max(np.abs(rolled)) > 1e-3  # the feet did roll
     energies = [biped.energy(x[:5], x[5:]) for x in sol.y.T]
     assert np.ptp(energies) < 1e-6 * abs(energies[0])
+
+
+def _double_support_state(biped: BipedModel, rng: np.random.Generator):
+    """A pinned state with the swing foot on the ground behind the stance foot (the swing hip
+    solved for it) and rates that keep it there (J_E q̇ = 0)."""
+    from scipy.optimize import brentq
+
+    q = np.array([0.05, -0.25, 0.1, 0.0, 0.15]) + 0.03 * rng.standard_normal(5)
+
+    def height(hip: float) -> float:
+        q[3] = hip
+        return float(biped.swing_foot(q)[1])
+
+    grid = np.linspace(-0.2, 0.8, 41)
+    signs = np.sign([height(h) for h in grid])
+    k = int(np.flatnonzero((signs[:-1] < 0) & (signs[1:] > 0))[-1])  # behind: the last root
+    q[3] = brentq(height, grid[k], grid[k + 1])
+    assert biped.swing_foot(q)[0] < -0.1
+    J = biped.swing_foot_jacobian(q)
+    dq = rng.standard_normal(5)
+    return q, dq - np.linalg.pinv(J) @ (J @ dq)
+
+
+@pytest.mark.parametrize("foot", FEET)
+def test_torque_response_is_the_forward_solution_and_affine_in_u(foot):
+    biped, _ds, dm = models(foot)
+    rng = np.random.default_rng(4)
+    q, dq = _double_support_state(biped, rng)
+    u, du = 10 * rng.standard_normal(4), rng.standard_normal(4)
+    sol, S, qe, dqe = dm.torque_response(q, dq, u)
+    a, fl, ft = dm.forward(q, dq, u)
+    assert np.allclose(sol[2:7], a, atol=1e-10)
+    assert np.allclose(sol[7:9], fl, atol=1e-9) and np.allclose(sol[9:11], ft, atol=1e-9)
+    assert np.allclose(dm.torque_response(q, dq, u + du)[0], sol + S @ du, atol=1e-9)
+    assert np.allclose(np.concatenate([qe, dqe]), np.concatenate(biped.extended_state(q, dq)))
+
+
+@pytest.mark.parametrize("foot", FEET)
+def test_load_split_moves_the_biped_as_u_does_and_shares_the_horizontal_force(foot):
+    """The torque direction that moves nothing changes only the feet's internal force: the
+    accelerations (by the forward solve of the new torques), both normal forces and the total
+    horizontal force stay. With friction None both feet's friction ratios are equal (to the
+    total's); with μ above both ratios the torques are kept; with μ between the total's ratio
+    and the larger foot's, both feet end inside the cone, one on its edge; with μ below the
+    total's, no split can, and the ratios are equal."""
+    biped, _ds, dm = models(foot)
+    rng = np.random.default_rng(5)
+    checked = 0
+    while checked < 4:
+        q, dq = _double_support_state(biped, rng)
+        u = 1.5 * rng.standard_normal(4)
+        a, fl, ft = dm.forward(q, dq, u)
+        if fl[1] <= 0 or ft[1] <= 0:
+            continue  # a foot the torques pull: not double support
+        checked += 1
+        total = abs(fl[0] + ft[0]) / (fl[1] + ft[1])
+        larger = max(abs(fl[0]) / fl[1], abs(ft[0]) / ft[1])
+        assert larger > total + 1e-3  # the cases below differ
+        for friction in (None, 1.1 * larger, 0.5 * (total + larger), 0.5 * total):
+            u2, fl2, ft2 = dm.load_split(q, dq, u, friction=friction)
+            a2, fl3, ft3 = dm.forward(q, dq, u2)
+            assert np.allclose(a2, a, atol=1e-8)
+            assert np.allclose(fl3, fl2, atol=1e-8) and np.allclose(ft3, ft2, atol=1e-8)
+            assert fl2[1] == pytest.approx(fl[1], rel=1e-10, abs=1e-8)
+            assert ft2[1] == pytest.approx(ft[1], rel=1e-10, abs=1e-8)
+            assert fl2[0] + ft2[0] == pytest.approx(fl[0] + ft[0], rel=1e-10, abs=1e-8)
+            ratios = np.array([abs(fl2[0]) / fl2[1], abs(ft2[0]) / ft2[1]])
+            if friction is None or friction < total:
+                assert ratios == pytest.approx([total, total], abs=1e-9)
+            elif friction > larger:
+                assert np.array_equal(u2, u)
+            else:
+                assert ratios.max() == pytest.approx(friction, abs=1e-9)

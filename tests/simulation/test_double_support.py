@@ -22,7 +22,7 @@ from tests.conftest import default_gait, two_domain_gait
 def one_step():
     model, gait = two_domain_gait(8)
     sim = simulate_double_support(
-        model, gait.gait, duration=0.6, max_steps=1, rtol=1e-9, atol=1e-11, sample_time=2e-4
+        model, gait, duration=0.6, max_steps=1, rtol=1e-9, atol=1e-11, sample_time=2e-4
     )
     return model, gait, sim
 
@@ -33,10 +33,10 @@ def landing_descends(sim) -> bool:
 
 
 def test_closed_loop_step_reproduces_the_optimized_step():
-    """On the manifold the feedforward-PD controller gives the optimized torques, so the closed
-    loop must walk the optimizer's step: the trailing foot lifts off when its normal force
-    reaches 0 at the optimizer's T_d, and the heel strike comes at its step period with its
-    pre-impact state (to the collocation's accuracy)."""
+    """On the gait the two-domain controller gives the optimized torques (the feedforward-PD
+    law in single support), so the closed loop must walk the optimizer's step: the trailing
+    foot lifts off when its normal force reaches 0 at the optimizer's T_d, and the heel strike
+    comes at its step period with its pre-impact state (to the collocation's accuracy)."""
     _model, gait, sim = one_step()
     assert sim.outcome == "completed", sim.failure_detail
     ds = sim.stats["double_support"]
@@ -55,9 +55,9 @@ def test_closed_loop_step_reproduces_the_optimized_step():
     t_off = ds["durations"][0]
     assert np.all(sim.trailing_force[first & (sim.t < t_off - 1e-3), 1] > 0)
     assert np.all(sim.trailing_force[first & (sim.t > t_off)] == 0)
-    # the closed loop lands with a small downward speed (the optimum's is 0): such a strike
-    # pulls the trailing foot (see test_heel_strike_mode_follows_the_impulses), so it lifts
-    assert landing_descends(sim) and sim.trailing_force[-1, 1] == 0
+    # the strike descends (the optimizer's min_touchdown_speed) and, as designed, keeps the
+    # trailing foot down: the next double support starts loaded
+    assert landing_descends(sim) and sim.trailing_force[-1, 1] > 0
     assert sim.impact_flags[0].all()
 
 
@@ -96,23 +96,31 @@ def test_heel_strike_mode_follows_the_impulses():
     foot (the complementarity of its normal impulse and velocity): either the double impact's
     trailing impulse pushes (it stays down) or the single impact leaves it moving up (it lifts
     off); the loop's choice follows it. Checked at random pre-impact rates around the
-    optimized strike. There the double impact's two normal impulses always have opposite
-    signs (the feet's impulse coupling), so a landing that pushes on the leading foot pulls
-    the trailing one: only an impulse-free landing keeps it down."""
+    optimized strike, where both modes occur. Where the trailing foot barely takes part
+    (|Λ_t,z| < 0.05 N·s and |v_z| < 1 mm/s) the strike's tangential coupling can admit both
+    modes (rigid impacts with friction need not have one solution); the loop keeps it down."""
     model, gait, _sim = one_step()
+    mu = SimOptions().ground_friction
     loop = TwoDomainLoop(model, lambda q, dq: np.zeros(4), SimOptions().validated())
     x = np.concatenate([gait.gait.q[-1], gait.gait.dq[-1]])
     rng = np.random.default_rng(3)
+    modes, checked = set(), 0
     for _ in range(60):
         xx = x.copy()
         xx[5:] += 2.0 * rng.standard_normal(5)
         _q, _dq, lam_l, lam_t = loop.double.impact(xx[:5], xx[5:])
-        lifts = model.impact(xx[:5], xx[5:]).trailing_foot_velocity[1] > 0
-        assert (lam_t[1] >= 0) != lifts
-        assert lam_l[1] * lam_t[1] < 0
+        v_up = model.impact(xx[:5], xx[5:]).trailing_foot_velocity[1]
+        lifts = v_up > 0
+        if abs(lam_t[1]) > 0.05 or abs(v_up) > 1e-3:
+            assert (lam_t[1] >= 0) != lifts
+            checked += 1
         _domain, _x, info = loop.heel_strike(xx)
-        assert not info["double_support"]
-        assert info["valid"] == (lifts and lam_l[1] > 0 and info["friction_ok"])
+        stays = all(lam[1] >= 0 and abs(lam[0]) <= mu * lam[1] for lam in (lam_l, lam_t))
+        assert info["double_support"] == stays
+        if not stays:
+            assert info["valid"] == (lifts and info["normal_ok"] and info["friction_ok"])
+        modes.add(info["double_support"])
+    assert modes == {True, False} and checked >= 50
     # the landing foot's velocity projected to 0: no impulse, both feet stay, rates unchanged
     J = model.swing_foot_jacobian(x[:5])
     dq = x[5:] - np.linalg.pinv(J) @ (J @ x[5:])

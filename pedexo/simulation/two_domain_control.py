@@ -1,0 +1,195 @@
+"""The controller of a two-domain gait: the phase law in single support, and a double-support
+law that uses the domain's full actuation.
+
+In double support both feet are on the ground: the biped has three degrees of freedom and four
+actuators. :class:`~pedexo.simulation.controllers.FeedforwardPD` tracks four joint outputs
+there, one more than the closed chain can follow, so its PD terms fight the chain and set the
+internal force between the feet by accident. On the rigid model every two-domain gait's trailing
+foot then slipped as it unloaded, at the end of the first double support, and with the force
+split fixed the walk still diverged (return map's spectral radius 3.1 for the 8-year-old): the
+phase law leaves the speed to the zero dynamics, and the double support's rigid chain damps
+nothing (``docs/double_support_results.txt``).
+
+:class:`TwoDomainController` keeps :class:`FeedforwardPD` in single support. In double support
+it gives
+
+    u = u*(s) + A⁺ (v̇_c, ÿ_z, ÿ_p) + α n,
+
+* u*(s): the gait's torques fed forward by phase;
+* A (3 × 4): the map from the torques to the accelerations of the domain's three degrees of
+  freedom, the hip's x, its height z and the torso pitch (from the double-support KKT system,
+  :meth:`~pedexo.dynamics.double_support.DoubleSupportModel.torque_response`); A⁺ its
+  pseudo-inverse, the least torque;
+* the corrections: the hip's forward rate driven to the gait's rate at the same hip position,
+  v̇_c = k_v (ẋ*(x) − ẋ), which regulates the step's speed once per step (as the
+  velocity-modulating output of human-inspired control: Ames, IEEE TAC 2014), and the hip height
+  and torso pitch driven to the gait's path, ÿ = −ω² (y − y*(x)) − 2ω (ẏ − ẏ*(x));
+* α n: the direction of the torques that moves nothing (it only squeezes or spreads the feet),
+  set so that both feet stay inside the gait's design friction cone with the least change
+  (:meth:`~pedexo.dynamics.double_support.DoubleSupportModel.load_split`): the trailing foot's
+  tangential force falls with its normal force as it unloads.
+
+On the gait's own double support the corrections are zero and u = u*(s) (to the collocation's
+accuracy). The law needs to know when both feet are down: a simulator calls
+``on_contact(double_support)`` before each torque request (what a foot switch or a load cell
+reports on hardware; :func:`~pedexo.simulation.double_support.simulate_double_support` and the
+MuJoCo engine do). Until told otherwise it is in single support.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..dynamics import BipedModel
+from ..dynamics.double_support import DoubleSupportModel
+from ..errors import InvalidInputError, OutOfRangeError
+from ..gait.double_support import MultiDomainGait
+from .controllers import FeedforwardPD
+
+__all__ = ["TwoDomainController"]
+
+DEFAULT_DESIGN_FRICTION = 0.4
+"""μ of the load split when the gait's options carry no design friction (GaitOptions' default)."""
+
+
+class TwoDomainController:
+    """``u = controller(q, dq)`` of a two-domain gait (see the module).
+
+    Args:
+        gait: the :class:`~pedexo.gait.double_support.MultiDomainGait`.
+        model: the model whose kinematics and dynamics the law uses (default: the gait's).
+        frequency: ω [rad/s] of the hip height's and torso pitch's error dynamics in double
+            support, in (0, 200].
+        speed_gain: k_v [1/s] of the hip's forward rate in double support, in [0, 200].
+        friction: μ of the feet's cones in the load split, in (0, 2]; default the gait's
+            design friction.
+        max_correction: [N·m] the most each joint's correction A⁺(…) may add to u*(s), in
+            [0, 1000]. A compliant contact's landing takes a few milliseconds in which the
+            velocities are still jumping (in MuJoCo, 3 ms): unbounded, the law answers that
+            with one tick of up to 115 N·m at the 8-year-old's landings.
+        single: the single-support controller; default :class:`FeedforwardPD` of the
+            concatenated gait (the paper's gains).
+
+    Attributes:
+        double_support: both feet are on the ground (set by :meth:`on_contact`).
+    """
+
+    def __init__(
+        self,
+        gait: MultiDomainGait,
+        model: BipedModel | None = None,
+        *,
+        frequency: float = 30.0,
+        speed_gain: float = 10.0,
+        friction: float | None = None,
+        max_correction: float = 20.0,
+        single: FeedforwardPD | None = None,
+    ) -> None:
+        OutOfRangeError.check("frequency", frequency, 0.0, 200.0, "rad/s", low_open=True)
+        OutOfRangeError.check("speed_gain", speed_gain, 0.0, 200.0, "1/s")
+        OutOfRangeError.check("max_correction", max_correction, 0.0, 1000.0, "N·m")
+        if friction is None:
+            friction = gait.options.get("design_friction") or gait.options.get("friction")
+            friction = DEFAULT_DESIGN_FRICTION if friction is None else friction
+        OutOfRangeError.check("friction", friction, 0.0, 2.0, "", low_open=True)
+        self._init_kwargs: dict[str, Any] = {
+            "gait": gait,
+            "model": model,
+            "frequency": frequency,
+            "speed_gain": speed_gain,
+            "friction": friction,
+            "max_correction": max_correction,
+            "single": single,
+        }
+        self.gait = gait
+        self.model = gait.gait.model if model is None else model
+        self.single = FeedforwardPD(gait.gait, model=self.model) if single is None else single
+        self.frequency, self.speed_gain, self.friction = (
+            float(frequency),
+            float(speed_gain),
+            float(friction),
+        )
+        self.max_correction = float(max_correction)
+        self.double = DoubleSupportModel(self.model)
+        self.double_support = False
+        self._path = _double_support_path(self.model, gait)
+
+    def on_contact(self, double_support: bool) -> None:
+        """The simulator's (or the foot switches') report: both feet are on the ground."""
+        self.double_support = bool(double_support)
+
+    def __call__(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Torques u (4,) [N·m] at the pinned state (q, dq), in the reported domain."""
+        if not self.double_support:
+            return np.asarray(self.single(q, dq), dtype=float)
+        return self.double_support_torques(q, dq)
+
+    def double_support_torques(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The double-support law of the module at (q, dq) [N·m]."""
+        single = self.single
+        s = (self.model.phase_variable(q) - single.theta_min) / single.theta_span
+        u_ff = single.feedforward(float(np.clip(s, 0.0, 1.0)))
+        sol, S, qe, dqe = self.double.torque_response(q, dq, u_ff)
+        x, x_rate = qe[0], dqe[0]
+        rate, height, pitch = self._path
+        at = float(np.clip(x, rate.x[0], rate.x[-1]))
+        w = self.frequency
+        correction = [self.speed_gain * (float(rate(at)) - x_rate)]
+        for path, k in ((height, 1), (pitch, 2)):
+            error = qe[k] - float(path(at))
+            error_rate = dqe[k] - float(path(at, 1)) * x_rate
+            correction.append(-w * w * error - 2.0 * w * error_rate)
+        du = np.linalg.lstsq(S[:3], np.asarray(correction), rcond=None)[0]
+        du = np.clip(du, -self.max_correction, self.max_correction)
+        sol = sol + S @ du
+        return self.double.split(u_ff + du, sol, S, self.friction)[0]
+
+    def reset(self) -> None:
+        """Single support until told otherwise."""
+        self.double_support = False
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready summary: the law, its gains and the single-support controller's own."""
+        return {
+            "name": "TwoDomainController",
+            "frequency": self.frequency,
+            "speed_gain": self.speed_gain,
+            "friction": self.friction,
+            "max_correction": self.max_correction,
+            "single_support": self.single.describe(),
+        }
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A pickle keeps the constructor's arguments; the splines and data are rebuilt."""
+        return dict(self._init_kwargs)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        gait = state.pop("gait")
+        self.__init__(gait, **state)  # type: ignore[misc]
+
+    def __repr__(self) -> str:
+        return (
+            f"TwoDomainController(frequency={self.frequency:g}, speed_gain={self.speed_gain:g}, "
+            f"friction={self.friction:g})"
+        )
+
+
+def _double_support_path(
+    model: BipedModel, gait: MultiDomainGait
+) -> tuple[CubicSpline, CubicSpline, CubicSpline]:
+    """The gait's double support as functions of the hip's forward position x [m] over the
+    leading foot: its forward rate ẋ*(x) [m/s], its height z*(x) [m] and the torso pitch
+    p*(x) [rad] (cubic splines through the collocation samples)."""
+    n = len(gait.t_ds)
+    states = [model.extended_state(q, dq) for q, dq in zip(gait.gait.q[:n], gait.gait.dq[:n])]
+    qe = np.array([s[0] for s in states])
+    dqe = np.array([s[1] for s in states])
+    x = qe[:, 0]
+    if n < 2 or not np.all(np.diff(x) > 0):
+        raise InvalidInputError(
+            "gait", "a double support whose hip does not move forward", "x increasing"
+        )
+    return CubicSpline(x, dqe[:, 0]), CubicSpline(x, qe[:, 1]), CubicSpline(x, qe[:, 2])
