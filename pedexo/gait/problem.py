@@ -393,20 +393,7 @@ class GaitProblem:
         status = str(stats.get("return_status", "unknown"))
         if not stats.get("success", False) or max_violation > 1e-5:
             details = "; ".join(f"{name} by {amount:.3g}" for name, amount in worst)
-            hint = ""
-            if np.isfinite(torque_bounds).any():
-                if np.all(torque_bounds == torque_bounds[0]):
-                    limits = f"torque limit of {torque_bounds[0]:g} N m is"
-                else:  # per joint: max_moment_ratio
-                    per_joint = "/".join(f"{b:.3g}" for b in torque_bounds)
-                    limits = f"torque bounds of {per_joint} N m (per joint) are"
-                hint = (
-                    f"; the {limits} the likely cause: no gait meets the other constraints "
-                    "within them (raise torque_limit or max_moment_ratio, or relax the contact "
-                    "margins)"
-                    if status in _INFEASIBLE
-                    else f"; the {limits} possibly the cause"
-                )
+            hint = _torque_hint(torque_bounds, tr.unpack(sol["x"])[1][:, 15:19], status)
             reached = bounds_reached(g, bounds.lbg, bounds.ubg, tr.names)
             at_bounds = ", ".join(f"{family} x{rows}" for family, rows in reached)
             raise SolverError(
@@ -454,6 +441,31 @@ class GaitProblem:
         gait.stats = stats_out
         gait.verification = verify_open_loop(gait, model, opts)
         return gait
+
+
+def _torque_hint(torque_bounds: np.ndarray, u: np.ndarray, status: str) -> str:
+    """The failure message's word on the |u_i| bounds [N·m] (4,), from the torques u (P, 4) of
+    the last iterate: the likely cause when IPOPT found the problem infeasible with torques on
+    them, a possible one when it stopped otherwise with torques on them; without torques on
+    them, only that (an infeasible iterate may violate the dynamics instead of the bounds; ""
+    without bounds)."""
+    if not np.isfinite(torque_bounds).any():
+        return ""
+    if np.all(torque_bounds == torque_bounds[0]):
+        limits = f"torque limit of {torque_bounds[0]:g} N m"
+    else:  # per joint: max_moment_ratio
+        limits = f"torque bounds of {'/'.join(f'{b:.3g}' for b in torque_bounds)} N m (per joint)"
+    on_bound = int(np.sum(np.abs(u) >= torque_bounds * (1.0 - 1e-6)))
+    if not on_bound:
+        return f"; no torque of the last iterate is on the {limits}"
+    samples = "sample" if on_bound == 1 else "samples"
+    where = f"{on_bound} torque {samples} on the {limits} at the last iterate"
+    if status in _INFEASIBLE:
+        return (
+            f"; {where}, the likely cause: no gait meets the other constraints within them "
+            "(raise torque_limit or max_moment_ratio, or relax the contact margins)"
+        )
+    return f"; {where}, possibly the cause"
 
 
 def _solve(

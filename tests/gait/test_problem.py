@@ -238,3 +238,25 @@ def test_the_motor_limits_are_rows_of_both_builds():
     assert motor[0] == pytest.approx(7.0, rel=1e-6) and motor[1] <= 7.0
     active = gait.stats["active_constraints"]
     assert "motor_power[1] (upper)" in active and "motor_rms_hip (upper)" in active
+
+
+def test_failure_hint_counts_the_torques_on_their_bounds():
+    """The failure message's word on the torque bounds follows the last iterate's torques:
+    none on them, some on them after an infeasible stop (the likely cause), some after another
+    stop (a possible one), and nothing without bounds."""
+    from pedexo.gait.problem import _torque_hint
+
+    bounds = np.array([20.0, 10.0, 20.0, 10.0])
+    u = np.zeros((6, 4))
+    assert _torque_hint(bounds, u, "Infeasible_Problem_Detected") == (
+        "; no torque of the last iterate is on the torque bounds of 20/10/20/10 N m (per joint)"
+    )
+    u[2, 1], u[4, 2] = -10.0, 20.0
+    assert _torque_hint(bounds, u, "Infeasible_Problem_Detected").startswith(
+        "; 2 torque samples on the torque bounds of 20/10/20/10 N m (per joint) at the last "
+        "iterate, the likely cause"
+    )
+    assert _torque_hint(np.full(4, 20.0), u, "Maximum_Iterations_Exceeded") == (
+        "; 1 torque sample on the torque limit of 20 N m at the last iterate, possibly the cause"
+    )
+    assert _torque_hint(np.full(4, np.inf), u, "Maximum_Iterations_Exceeded") == ""
