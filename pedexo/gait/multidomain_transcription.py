@@ -41,7 +41,8 @@ class DoubleSupportOptions:
             opposite-foot-off fraction of the cycle and its SD (Schwartz ``cycle_events``).
         clearance_power: p of the clearance floor c 4^p τ^p (1 − τ)^p (3: starts flat).
         continuous_torque: torques equal on both sides of the lift-off.
-        budget: optional motor budget constraints.
+        budget: optional motor budget constraints (tightened by the gait options' motor_power
+            and motor_continuous_torque, :func:`motor_limits`).
         ds_tracking_weight: the tracking term's weight in double support.
         liftoff_checks: fractions of the last double-support interval at which the trailing
             foot's force must push and stay inside the cone while it unloads (between the
@@ -66,6 +67,25 @@ class DoubleSupportOptions:
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         return out
+
+
+def motor_limits(options: DoubleSupportOptions) -> MotorBudget | None:
+    """The motor limits the two-domain NLP imposes: ``options.budget``'s, each tightened by the
+    gait options' ``motor_power`` [W] and ``motor_continuous_torque`` [N·m], the fields from
+    which the single-domain NLP takes the same limits (None: no limit at all)."""
+    o, budget = options.gait, options.budget
+    if o.motor_power is None and o.motor_continuous_torque is None:
+        return budget
+    base = MotorBudget() if budget is None else budget
+
+    def tighter(a: float | None, b: float | None) -> float | None:
+        return b if a is None else a if b is None else min(a, b)
+
+    return dataclasses.replace(
+        base,
+        power=tighter(base.power, o.motor_power),
+        continuous=tighter(base.continuous, o.motor_continuous_torque),
+    )
 
 
 def domain_reference(reference: ReferenceGait, f: float, ds_tau, ss_tau):
@@ -252,7 +272,7 @@ class MultiDomainTranscription:
         add(self.ds_share[1] * T - Td, 0, inf, "ds_share_max")
 
         # -- motor budget ------------------------------------------------------------
-        budget = options.budget
+        budget = motor_limits(options)
         wd = ca.DM(self.ds.weights).T  # quadrature of ∫₀¹ dσ
         ws = ca.DM(self.ss.weights).T
         if budget is not None:
