@@ -59,7 +59,6 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
             f"{np.round(g.impulse_trailing, 3).tolist()} N s"
         )
         print(f"  active: {g.stats['active_constraints']}")
-        started = time.perf_counter()
         plain = simulate_double_support(model, g.gait, duration=duration, rtol=1e-8, atol=1e-10)
         print(
             f"  rigid closed loop, FeedforwardPD alone: {plain.outcome} after "
@@ -78,7 +77,10 @@ def main(ages: list[float], duration: float, stability: bool) -> None:
             f"{sim.outcome} after {len(sim.step_periods)} steps"
             + (f" at {sim.failure_time:.3f} s: {sim.failure_detail}" if not sim.completed else "")
         )
-        print(f"    step periods {np.round(sim.step_periods, 4).tolist()} s")
+        print(
+            f"    step periods {np.round(sim.step_periods, 4).tolist()} s (designed "
+            f"{g.step_period:.5f} s, double support {g.T_ds:.5f} s)"
+        )
         print(f"    double-support times {np.round(ds['durations'], 4).tolist()} s")
         slips = [round(s["normal_force"], 2) for s in ds["liftoff_slips"]]
         print(f"    trailing normal force where it reached the cone's edge {slips} N")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -289,10 +290,14 @@ def test_play_live_ctrl_c_exits_130_and_q_is_quiet(tmp_path, capsys, monkeypatch
 
 def test_the_actuator_limit_is_named_when_the_gait_cannot_be_met_within_it(capsys):
     """README: under the contact-valid constraints no point-foot gait of the 8-year-old stays
-    within the actuator's 21.1 N m; the failure says where the torques are against the limit
-    (none on it at the last iterate: the dynamics carry the violation)."""
+    within the actuator's 21.1 N m; the failure counts the last iterate's torques on the limit
+    and names it as a possible cause."""
     argv = ["optimize", "--mode", "point", "--torque-limit", "21.1", "--max-iter", "150", "-q"]
     assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Maximum_Iterations_Exceeded" in err[0], err
-    assert "no torque of the last iterate is on the torque limit of 21.1 N m" in err[0]
+    assert re.search(
+        r"; \d+ torque samples? on the torque limit of 21.1 N m at the last "
+        r"iterate, possibly the cause",
+        err[0],
+    ), err[0]

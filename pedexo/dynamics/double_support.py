@@ -191,7 +191,7 @@ class DoubleSupportModel:
         return sol[2:7], sol[7:9], sol[9:11]
 
     def load_split(
-        self, q, dq, u, friction: float | None = None
+        self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, friction: float | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u', F_l (2), F_t (2) [N]): torques u' = u + α n that move the biped in double
         support exactly as u does, with the horizontal ground force shared between the feet as

@@ -51,7 +51,7 @@ import numpy as np
 from .._version import __version__
 from ..dynamics import BipedCasadi, BipedModel
 from ..dynamics.double_support import DoubleSupportCasadi
-from ..errors import OutOfRangeError, SolverError
+from ..errors import SolverError
 from ..fitting import Child, FrameFit
 from .gait import Gait
 from .multidomain_transcription import (
@@ -150,13 +150,12 @@ def optimize_multidomain_gait(
     """The two-domain HZD gait of ``model`` for ``child`` (see the module).
 
     Raises:
-        OutOfRangeError: ``min_touchdown_speed`` outside [0, the touchdown-velocity bound].
+        OutOfRangeError: ``min_touchdown_speed`` outside [0, the touchdown-velocity bound]
+            (:class:`~pedexo.gait.multidomain_transcription.MultiDomainTranscription`).
         SolverError: IPOPT did not converge to a feasible point.
     """
     opts = options or DoubleSupportOptions()
     o = opts.gait.validated()
-    fastest = 10.0 if o.max_touchdown_velocity is None else float(o.max_touchdown_velocity[1])
-    OutOfRangeError.check("min_touchdown_speed", opts.min_touchdown_speed, 0.0, fastest, "m/s")
     reference = reference_gait(speed)
     targets = spatiotemporal(child.leg_length, speed)
     bounds = targets.bounds(o.n_sd)

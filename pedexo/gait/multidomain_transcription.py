@@ -14,6 +14,7 @@ import numpy as np
 
 from ..dynamics import BipedCasadi, BipedModel
 from ..dynamics.double_support import DoubleSupportCasadi
+from ..errors import OutOfRangeError
 from .budget import MotorBudget
 from .collocation import Radau, knots, lagrange_weights
 from .options import GaitOptions
@@ -22,6 +23,9 @@ from .reference import ReferenceGait
 
 __all__ = ["NZ_DS", "NZ_SS", "DoubleSupportOptions", "MultiDomainTranscription", "domain_reference"]
 
+MAX_TOUCHDOWN_SPEED = 10.0
+"""[m/s] the bound of ``min_touchdown_speed`` when the touchdown velocity is not bounded (the
+range of :attr:`GaitOptions.max_touchdown_velocity`)."""
 NZ_DS = 21
 """Variables per double-support point: q, dq, ddq (5 each), u (4), F_t (2)."""
 NZ_SS = 19
@@ -159,6 +163,14 @@ class MultiDomainTranscription:
         of the child; default the gait options' ``torque_limit`` alone); ``torque_scale``: the
         torque term's factor (:meth:`GaitOptions.torque_scale` of the child)."""
         o = options.gait
+        fastest = (
+            MAX_TOUCHDOWN_SPEED
+            if o.max_touchdown_velocity is None
+            else float(o.max_touchdown_velocity[1])
+        )
+        OutOfRangeError.check(
+            "min_touchdown_speed", options.min_touchdown_speed, 0.0, fastest, "m/s"
+        )
         if torque_bounds is None:
             torque_bounds = o.joint_torque_bounds(None)
         self.options = options

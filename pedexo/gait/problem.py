@@ -443,6 +443,10 @@ class GaitProblem:
         return gait
 
 
+ON_BOUND = 1e-3
+"""A torque within this fraction of its bound is on it, in a failed solve's message."""
+
+
 def _torque_hint(torque_bounds: np.ndarray, u: np.ndarray, status: str) -> str:
     """The failure message's word on the |u_i| bounds [N·m] (4,), from the torques u (P, 4) of
     the last iterate: the likely cause when IPOPT found the problem infeasible with torques on
@@ -455,7 +459,8 @@ def _torque_hint(torque_bounds: np.ndarray, u: np.ndarray, status: str) -> str:
         limits = f"torque limit of {torque_bounds[0]:g} N m"
     else:  # per joint: max_moment_ratio
         limits = f"torque bounds of {'/'.join(f'{b:.3g}' for b in torque_bounds)} N m (per joint)"
-    on_bound = int(np.sum(np.abs(u) >= torque_bounds * (1.0 - 1e-6)))
+    # IPOPT's iterates stay inside their bounds (an interior-point method): "on" is within 0.1 %
+    on_bound = int(np.sum(np.abs(u) >= torque_bounds * (1.0 - ON_BOUND)))
     if not on_bound:
         return f"; no torque of the last iterate is on the {limits}"
     samples = "sample" if on_bound == 1 else "samples"

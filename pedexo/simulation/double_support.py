@@ -22,13 +22,15 @@ domains (as the optimizer; :mod:`pedexo.dynamics.double_support`):
   :data:`LIFTOFF_FORCE` (1 % of body weight) is its lift-off: an unloading foot's force
   always ends at the edge, and it is recorded.
 
-The controller is the same callable in both domains (the default
-:class:`~pedexo.simulation.controllers.FeedforwardPD` of the concatenated gait tracks the double
-support's samples by phase too). With four actuators on three degrees of freedom the PD part
-of the torques shifts load between the feet; the events above say when that breaks a contact.
-A controller with ``on_contact(double_support)`` is told the domain before each torque request;
-:class:`~pedexo.simulation.load_split.LoadSplitController` uses it to share the horizontal load
-between the feet by their normal forces.
+The controller is the same callable in both domains. Given a
+:class:`~pedexo.gait.double_support.MultiDomainGait`, the default is its
+:class:`~pedexo.simulation.two_domain_control.TwoDomainController` (the phase law in single
+support, a law of the domain's three degrees of freedom in double support); given the
+concatenated :class:`~pedexo.Gait` alone, :func:`~pedexo.simulation.default_controller`
+(:class:`~pedexo.simulation.controllers.FeedforwardPD`, which tracks four outputs on double
+support's three degrees of freedom: its PD part shifts load between the feet, and the events
+above say when that breaks a contact). A controller with ``on_contact(double_support)`` is told
+the domain before each torque request.
 
 The integrator is SciPy's ``solve_ivp`` (``SimOptions.integrator``; ``"dopri5"`` means RK45),
 the reference Python path: no compiled loop, sampled control, pushes or reflected inertia
@@ -304,10 +306,11 @@ def two_domain_inputs(
 ) -> tuple[Gait, Controller]:
     """(the concatenated gait, the controller) of a two-domain walk: a
     :class:`~pedexo.gait.double_support.MultiDomainGait` walks by default with its
-    :class:`~pedexo.simulation.two_domain_control.TwoDomainController` on ``model``, its
-    concatenated :class:`~pedexo.Gait` alone with :func:`default_controller`."""
+    :class:`~pedexo.simulation.two_domain_control.TwoDomainController`, its concatenated
+    :class:`~pedexo.Gait` alone with :func:`default_controller` (both on the gait's own model,
+    as :func:`~pedexo.simulate`'s default; ``model`` is the simulated plant)."""
     if isinstance(gait, MultiDomainGait):
-        return gait.gait, TwoDomainController(gait, model) if controller is None else controller
+        return gait.gait, TwoDomainController(gait) if controller is None else controller
     return gait, default_controller(gait) if controller is None else controller
 
 

@@ -85,8 +85,17 @@ def simulate(
         what failed.
 
     Raises:
-        InvalidInputError, OutOfRangeError: a bad option or initial state.
+        InvalidInputError, OutOfRangeError: a bad option or initial state, or a gait that is
+            not a :class:`~pedexo.Gait` (a two-domain gait walks its ``.gait`` with its
+            :class:`~pedexo.simulation.two_domain_control.TwoDomainController`).
     """
+    if not isinstance(gait, Gait):
+        raise InvalidInputError(
+            "gait",
+            type(gait).__name__,
+            "a Gait (a MultiDomainGait: simulate(model, g.gait, TwoDomainController(g), ...) "
+            "or simulate_double_support)",
+        )
     opts = as_sim_options(options).replace(**overrides).validated()
     if controller is None:
         controller = default_controller(gait)

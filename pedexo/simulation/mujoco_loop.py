@@ -26,6 +26,7 @@ from .result import RunRecord
 __all__ = [
     "FLIGHT_TIME",
     "LANDING_WINDOW",
+    "LOADED",
     "SLIP_SPEED",
     "SLIP_TIME",
     "TIMESTEP",
@@ -38,6 +39,9 @@ TIMESTEP = 1e-4
 """MuJoCo's physics step [s]."""
 SLIP_SPEED, SLIP_TIME, FLIGHT_TIME = 0.05, 0.01, 0.005
 """A slip: sliding faster than 5 cm/s for 10 ms; a lift-off: no foot down for 5 ms."""
+LOADED = 0.01
+"""The trailing foot's normal force [body weights] above which ``on_contact`` reports double
+support (:data:`pedexo.simulation.double_support.LIFTOFF_FORCE`'s fraction)."""
 LANDING_WINDOW = 0.02
 """How long after a touchdown the landing's impulse is integrated [s]."""
 
@@ -104,18 +108,20 @@ def run_ticks(
         rec.outcome, rec.failure_time, rec.detail = outcome, float(t), detail
 
     qfrc[:] = 0.0  # the motors' four dofs are the same either way; the rest stays zero
-    # a controller with on_contact is told at each tick whether both feet are down (the
-    # trailing foot's contact, as a foot switch reports it): a landing in front swaps the legs,
-    # so a swing foot on the ground is the trailing foot
+    # a controller with on_contact is told at each tick whether both feet are down, as a load
+    # cell reports it: the trailing foot's mean normal force over the last tick (a stiff sole's
+    # contact flickers within a tick) above LOADED body weights; at the start, the first state's
     report = getattr(controller, "on_contact", None)
-    swing_down = True
-    if callable(report):
-        mujoco.mj_forward(m, d)  # the contacts of the first state (it leaves the state as is)
-        swing_down = geom[1 - s] in d.contact.geom[d.contact.dist < 0].ravel().tolist()
+    loaded = LOADED * float(np.sum(m.body_mass)) * abs(float(m.opt.gravity[2]))
+    trailing_fz, trailing_n = 0.0, 0
     for _ in range(n_ticks):
         q, dq = w.pinned_state(LEGS[s])
         if callable(report):
-            report(swing_down)
+            if trailing_n:
+                report(trailing_fz / trailing_n > loaded)
+            else:
+                report(trailing_since is not None)
+            trailing_fz, trailing_n = 0.0, 0
         u = np.asarray(controller(q, dq), dtype=float)
         if o.saturate:
             u = np.clip(u, -peak, peak)
@@ -138,6 +144,8 @@ def run_ticks(
             fx_sum += fx
             fz_sum += fz
             n_sum += 1
+            trailing_fz += ext.item(body[1 - s], 5) if d.ncon else 0.0
+            trailing_n += 1
             if landing is not None:
                 landing["impulse"] += (fx * TIMESTEP, fz * TIMESTEP)
                 if not swing_down:
@@ -165,6 +173,7 @@ def run_ticks(
                     rec.force[-1] = so_far
                     s = 1 - s
                     stance_down, swing_down = swing_down, stance_down
+                    trailing_fz, trailing_n = 0.0, 0  # the trailing foot is the other now
                     fx, fz = ext.item(body[s], 3), ext.item(body[s], 5)
                     step += 1
                     u = relabel_torques(u)  # the motors keep their torques until the tick

@@ -4,33 +4,37 @@ law that uses the domain's full actuation.
 In double support both feet are on the ground: the biped has three degrees of freedom and four
 actuators. :class:`~pedexo.simulation.controllers.FeedforwardPD` tracks four joint outputs
 there, one more than the closed chain can follow, so its PD terms fight the chain and set the
-internal force between the feet by accident. On the rigid model every two-domain gait's trailing
-foot then slipped as it unloaded, at the end of the first double support, and with the force
-split fixed the walk still diverged (return map's spectral radius 3.1 for the 8-year-old): the
-phase law leaves the speed to the zero dynamics, and the double support's rigid chain damps
-nothing (``docs/double_support_results.txt``).
+internal force between the feet by accident. On the rigid model the two-domain gaits of ages 8
+and 11 then slip at the end of their first double support (the trailing foot, as it unloads),
+and age 6's after five steps (``docs/double_support_results.txt``). Setting the force split
+alone is not enough: with it, the 8-year-old's walk diverged after six steps (its return map's
+spectral radius was 3.1 when this law was developed), since the phase law leaves the speed to
+the zero dynamics and the double support's closed chain damps nothing.
 
 :class:`TwoDomainController` keeps :class:`FeedforwardPD` in single support. In double support
 it gives
 
-    u = u*(s) + A⁺ (v̇_c, ÿ_z, ÿ_p) + α n,
+    u = u*(s) + A⁺ (c_x, c_z, c_p) + α n,
 
 * u*(s): the gait's torques fed forward by phase;
 * A (3 × 4): the map from the torques to the accelerations of the domain's three degrees of
-  freedom, the hip's x, its height z and the torso pitch (from the double-support KKT system,
-  :meth:`~pedexo.dynamics.double_support.DoubleSupportModel.torque_response`); A⁺ its
-  pseudo-inverse, the least torque;
-* the corrections: the hip's forward rate driven to the gait's rate at the same hip position,
-  v̇_c = k_v (ẋ*(x) − ẋ), which regulates the step's speed once per step (as the
-  velocity-modulating output of human-inspired control: Ames, IEEE TAC 2014), and the hip height
-  and torso pitch driven to the gait's path, ÿ = −ω² (y − y*(x)) − 2ω (ẏ − ẏ*(x));
+  freedom, the hip's x, its height z and the torso pitch p (from the double-support KKT
+  system, :meth:`~pedexo.dynamics.double_support.DoubleSupportModel.torque_response`); A⁺ its
+  pseudo-inverse, the least torque for the corrections;
+* the corrections, accelerations added to those of u*(s): c_x = k_v (ẋ*(x) − ẋ) drives the
+  hip's forward rate to the gait's rate at the same hip position, which regulates the step's
+  speed once per step (as the velocity-modulating output of human-inspired control: Ames, IEEE
+  TAC 2014), and c = −ω² (y − y*(x)) − 2ω (ẏ − ẏ*(x)) drives the hip height and torso pitch to
+  the gait's path (near the path, where u*(s) gives the path's own accelerations, the errors
+  then decay critically damped); each joint's share at most ``max_correction``;
 * α n: the direction of the torques that moves nothing (it only squeezes or spreads the feet),
   set so that both feet stay inside the gait's design friction cone with the least change
-  (:meth:`~pedexo.dynamics.double_support.DoubleSupportModel.load_split`): the trailing foot's
-  tangential force falls with its normal force as it unloads.
+  (:meth:`~pedexo.dynamics.double_support.DoubleSupportModel.load_split`), and scaled down, if
+  need be, to at most ``max_correction`` on each joint: the trailing foot's tangential force
+  falls with its normal force as it unloads.
 
-On the gait's own double support the corrections are zero and u = u*(s) (to the collocation's
-accuracy). The law needs to know when both feet are down: a simulator calls
+On the gait's own double support the corrections are zero (to the path splines' accuracy) and
+α = 0, so u = u*(s). The law needs to know when both feet are down: a simulator calls
 ``on_contact(double_support)`` before each torque request (what a foot switch or a load cell
 reports on hardware; :func:`~pedexo.simulation.double_support.simulate_double_support` and the
 MuJoCo engine do). Until told otherwise it is in single support.
@@ -66,10 +70,11 @@ class TwoDomainController:
         speed_gain: k_v [1/s] of the hip's forward rate in double support, in [0, 200].
         friction: μ of the feet's cones in the load split, in (0, 2]; default the gait's
             design friction.
-        max_correction: [N·m] the most each joint's correction A⁺(…) may add to u*(s), in
-            [0, 1000]. A compliant contact's landing takes a few milliseconds in which the
-            velocities are still jumping (in MuJoCo, 3 ms): unbounded, the law answers that
-            with one tick of up to 115 N·m at the 8-year-old's landings.
+        max_correction: [N·m] the most that each joint's correction A⁺(…), and separately
+            the load split α n, may add to u*(s), in [0, 1000]. A compliant contact's landing
+            takes a few milliseconds in which the velocities are still jumping (in MuJoCo,
+            3 ms); unbounded, the law answered that with single ticks of up to 115 N·m at the
+            8-year-old's landings when it was developed.
         single: the single-support controller; default :class:`FeedforwardPD` of the
             concatenated gait (the paper's gains).
 
@@ -88,6 +93,10 @@ class TwoDomainController:
         max_correction: float = 20.0,
         single: FeedforwardPD | None = None,
     ) -> None:
+        if not isinstance(gait, MultiDomainGait):
+            raise InvalidInputError(
+                "gait", type(gait).__name__, "a MultiDomainGait (optimize_multidomain_gait)"
+            )
         OutOfRangeError.check("frequency", frequency, 0.0, 200.0, "rad/s", low_open=True)
         OutOfRangeError.check("speed_gain", speed_gain, 0.0, 200.0, "1/s")
         OutOfRangeError.check("max_correction", max_correction, 0.0, 1000.0, "N·m")
@@ -143,9 +152,14 @@ class TwoDomainController:
             error_rate = dqe[k] - float(path(at, 1)) * x_rate
             correction.append(-w * w * error - 2.0 * w * error_rate)
         du = np.linalg.lstsq(S[:3], np.asarray(correction), rcond=None)[0]
-        du = np.clip(du, -self.max_correction, self.max_correction)
-        sol = sol + S @ du
-        return self.double.split(u_ff + du, sol, S, self.friction)[0]
+        limit = self.max_correction
+        du = np.clip(du, -limit, limit)
+        u = u_ff + du
+        split = self.double.split(u, sol + S @ du, S, self.friction)[0] - u  # α n
+        largest = float(np.max(np.abs(split)))
+        if largest > limit:  # scaled along n: it still moves nothing
+            split *= limit / largest
+        return u + split
 
     def reset(self) -> None:
         """Single support until told otherwise."""
@@ -163,12 +177,15 @@ class TwoDomainController:
         }
 
     def __getstate__(self) -> dict[str, Any]:
-        """A pickle keeps the constructor's arguments; the splines and data are rebuilt."""
-        return dict(self._init_kwargs)
+        """A pickle keeps the constructor's arguments and the reported domain; the splines and
+        Pinocchio's data are rebuilt."""
+        return {**self._init_kwargs, "double_support": self.double_support}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        gait = state.pop("gait")
+        state = dict(state)
+        gait, double_support = state.pop("gait"), state.pop("double_support", False)
         self.__init__(gait, **state)  # type: ignore[misc]
+        self.double_support = double_support
 
     def __repr__(self) -> str:
         return (
@@ -185,8 +202,8 @@ def _double_support_path(
     p*(x) [rad] (cubic splines through the collocation samples)."""
     n = len(gait.t_ds)
     states = [model.extended_state(q, dq) for q, dq in zip(gait.gait.q[:n], gait.gait.dq[:n])]
-    qe = np.array([s[0] for s in states])
-    dqe = np.array([s[1] for s in states])
+    qe = np.array([s[0] for s in states]).reshape(n, 7)
+    dqe = np.array([s[1] for s in states]).reshape(n, 7)
     x = qe[:, 0]
     if n < 2 or not np.all(np.diff(x) > 0):
         raise InvalidInputError(

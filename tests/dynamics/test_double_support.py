@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 import pedexo
 from pedexo.dynamics.biped import BipedModel
@@ -110,8 +111,6 @@ def test_rocker_double_support_rolls_both_feet():
 def _double_support_state(biped: BipedModel, rng: np.random.Generator):
     """A pinned state with the swing foot on the ground behind the stance foot (the swing hip
     solved for it) and rates that keep it there (J_E q̇ = 0)."""
-    from scipy.optimize import brentq
-
     q = np.array([0.05, -0.25, 0.1, 0.0, 0.15]) + 0.03 * rng.standard_normal(5)
 
     def height(hip: float) -> float:
@@ -153,7 +152,9 @@ def test_load_split_moves_the_biped_as_u_does_and_shares_the_horizontal_force(fo
     biped, _ds, dm = models(foot)
     rng = np.random.default_rng(5)
     checked = 0
-    while checked < 4:
+    for _ in range(100):
+        if checked == 4:
+            break
         q, dq = _double_support_state(biped, rng)
         u = 1.5 * rng.standard_normal(4)
         a, fl, ft = dm.forward(q, dq, u)
@@ -178,3 +179,4 @@ def test_load_split_moves_the_biped_as_u_does_and_shares_the_horizontal_force(fo
                 assert np.array_equal(u2, u)
             else:
                 assert ratios.max() == pytest.approx(friction, abs=1e-9)
+    assert checked == 4

@@ -14,7 +14,7 @@ from pedexo import native
 from pedexo.dynamics.biped import BipedModel
 from pedexo.gait import GaitOptions, GaitProblem
 from pedexo.gait.optimization import direct_solution
-from pedexo.gait.problem import COMPILE_AFTER, built_problem, clear_problem_cache
+from pedexo.gait.problem import COMPILE_AFTER, _torque_hint, built_problem, clear_problem_cache
 
 from ..conftest import default_gait
 
@@ -243,15 +243,16 @@ def test_the_motor_limits_are_rows_of_both_builds():
 def test_failure_hint_counts_the_torques_on_their_bounds():
     """The failure message's word on the torque bounds follows the last iterate's torques:
     none on them, some on them after an infeasible stop (the likely cause), some after another
-    stop (a possible one), and nothing without bounds."""
-    from pedexo.gait.problem import _torque_hint
-
+    stop (a possible one), and nothing without bounds. "On" is within 0.1 % (IPOPT's iterates
+    stay inside their bounds)."""
     bounds = np.array([20.0, 10.0, 20.0, 10.0])
     u = np.zeros((6, 4))
     assert _torque_hint(bounds, u, "Infeasible_Problem_Detected") == (
         "; no torque of the last iterate is on the torque bounds of 20/10/20/10 N m (per joint)"
     )
-    u[2, 1], u[4, 2] = -10.0, 20.0
+    u[1, 0] = 0.998 * 20.0  # near, not on
+    assert _torque_hint(bounds, u, "Infeasible_Problem_Detected").startswith("; no torque")
+    u[2, 1], u[4, 2] = -10.0, 0.9995 * 20.0
     assert _torque_hint(bounds, u, "Infeasible_Problem_Detected").startswith(
         "; 2 torque samples on the torque bounds of 20/10/20/10 N m (per joint) at the last "
         "iterate, the likely cause"

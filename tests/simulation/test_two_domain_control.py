@@ -10,7 +10,7 @@ import pickle
 import numpy as np
 import pytest
 
-from pedexo.errors import OutOfRangeError
+from pedexo.errors import InvalidInputError, OutOfRangeError
 from pedexo.simulation import FeedforwardPD, simulate
 from pedexo.simulation.double_support import simulate_double_support
 from pedexo.simulation.two_domain_control import TwoDomainController
@@ -49,7 +49,8 @@ def test_rigid_walk_keeps_the_optimized_step_where_the_phase_law_slips():
     """FeedforwardPD's four PD outputs on double support's three degrees of freedom squeeze the
     feet: the trailing foot slips as it unloads, at the first lift-off. The two-domain law walks
     on: every contact valid (the walk completes), the periods within 0.1 % of the optimizer's
-    and each double support within 1 ms of its T_d, both feet inside the design cone."""
+    and each double support within 1 ms of its T_d, both feet inside the design cone (the load
+    split puts one on its edge)."""
     model, gait, new, plain = walks()
     assert plain.outcome == "stance_slip" and len(plain.step_periods) == 0
     assert "trailing foot slips in double support" in plain.failure_detail
@@ -60,7 +61,7 @@ def test_rigid_walk_keeps_the_optimized_step_where_the_phase_law_slips():
     weight = model.total_mass * model.g
     in_ds = new.trailing_force[:, 1] > 0.01 * weight
     for force in (new.stance_force[in_ds], new.trailing_force[in_ds]):
-        assert np.max(np.abs(force[:, 0]) / force[:, 1]) <= gait.options["design_friction"] + 0.02
+        assert np.max(np.abs(force[:, 0]) / force[:, 1]) <= gait.options["design_friction"] + 1e-9
     # and the torques stay the optimizer's (its peaks within 1.5 N·m)
     assert np.allclose(np.abs(new.u).max(axis=0), np.abs(gait.gait.u).max(axis=0), atol=1.5)
 
@@ -86,16 +87,24 @@ def test_mujoco_walks_the_two_domain_gait_with_it():
     assert np.allclose(down[:-1], gait.T_ds, rtol=0.1)
 
 
-def test_pickles_describes_itself_and_refuses_bad_gains():
+def test_pickles_describes_itself_and_refuses_bad_input():
     _model, gait = two_domain_gait(8)
     controller = TwoDomainController(gait, frequency=20.0)
-    copy = pickle.loads(pickle.dumps(controller))
+    controller.on_contact(True)
+    copy = pickle.loads(pickle.dumps(controller))  # the reported domain travels too
     q, dq = gait.gait.q[3], gait.gait.dq[3]
-    for c in (controller, copy):
-        c.on_contact(True)
-    assert np.array_equal(copy(q, dq), controller(q, dq))
+    assert copy.double_support and np.array_equal(copy(q, dq), controller(q, dq))
     summary = json.loads(json.dumps(controller.describe()))
     assert summary["name"] == "TwoDomainController" and summary["frequency"] == 20.0
-    for name, value in (("frequency", 0.0), ("speed_gain", -1.0), ("friction", 3.0)):
+    for name, value in (
+        ("frequency", 0.0),
+        ("speed_gain", -1.0),
+        ("friction", 3.0),
+        ("max_correction", -1.0),
+    ):
         with pytest.raises(OutOfRangeError, match=name):
             TwoDomainController(gait, **{name: value})
+    with pytest.raises(InvalidInputError, match="MultiDomainGait"):
+        TwoDomainController(gait.gait)  # the concatenated Gait alone
+    with pytest.raises(InvalidInputError, match="a Gait"):
+        simulate(_model, gait)  # the single-domain simulator, given the two-domain gait
