@@ -555,13 +555,11 @@ class BipedModel:
         relabelled, of the pre-impact state (q, q̇): what :meth:`impact` gives as ``q`` and
         ``dq``, without the impulse, the trailing foot and the checks (for a user's own
         hybrid simulator; the checks are then the user's)."""
-        rooted = self.rooted
-        if rooted is None:
+        if self.rooted is None:
             result = self.impact(q, dq)
             return result.q, result.dq
-        # no conversion of dq: post_impact_rates writes T q̇ into its buffer with np.dot
-        q = np.asarray(q, dtype=float)
-        return q[self._relabel_index], self._reset_rates.dot(rooted.post_impact_rates(q, dq))
+        q = np.asarray(q, dtype=float)  # dq as it is: np.dot writes T q̇ into a buffer
+        return q[self._relabel_index], self._reset_rates.dot(self.rooted.post_impact_rates(q, dq))
 
     @functools.cached_property
     def _reset_rates(self) -> np.ndarray:
