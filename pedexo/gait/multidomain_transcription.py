@@ -21,7 +21,15 @@ from .options import GaitOptions
 from .parametric import sole_bounds
 from .reference import ReferenceGait
 
-__all__ = ["NZ_DS", "NZ_SS", "DoubleSupportOptions", "MultiDomainTranscription", "domain_reference"]
+__all__ = [
+    "MAX_TOUCHDOWN_SPEED",
+    "NZ_DS",
+    "NZ_SS",
+    "DoubleSupportOptions",
+    "MultiDomainTranscription",
+    "domain_reference",
+    "motor_limits",
+]
 
 MAX_TOUCHDOWN_SPEED = 10.0
 """[m/s] the bound of ``min_touchdown_speed`` when the touchdown velocity is not bounded (the

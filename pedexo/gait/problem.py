@@ -67,6 +67,7 @@ __all__ = [
     "CACHE_SIZE",
     "COMPILED_PIECES",
     "COMPILE_AFTER",
+    "ON_BOUND",
     "WARM_MU_INIT",
     "BuiltProblem",
     "GaitProblem",
