@@ -93,6 +93,7 @@ class TwoDomainLoop:
         self.model = model
         self.double = DoubleSupportModel(model)
         self.controller = controller
+        self._on_contact = getattr(controller, "on_contact", None)  # optional protocol part
         self.options = options
         self.weight = model.total_mass * model.g
         self.peak = actuator().peak_torque
@@ -101,12 +102,11 @@ class TwoDomainLoop:
         self._last: tuple[Any, dict[str, Any]] = (None, {})
 
     # -- torques and dynamics -----------------------------------------------------------
-    def command(self, x: np.ndarray, domain: str = _SS) -> np.ndarray:
+    def command(self, x: np.ndarray, domain: str) -> np.ndarray:
         """The motors' torque at x in ``domain`` (saturated if asked) [N·m]. A controller
         with ``on_contact`` is told first whether both feet are down (as a foot switch would)."""
-        on_contact = getattr(self.controller, "on_contact", None)
-        if callable(on_contact):
-            on_contact(domain == _DS)
+        if callable(self._on_contact):
+            self._on_contact(domain == _DS)
         u = np.asarray(self.controller(x[:5], x[5:]), dtype=float)
         if u.shape != (4,):
             raise InvalidInputError("controller output", u.shape, "4 torques")
@@ -302,13 +302,13 @@ def _pushes(impulse: np.ndarray, mu: float) -> bool:
 
 
 def two_domain_inputs(
-    model: BipedModel, gait: MultiDomainGait | Gait, controller: Controller | None
+    gait: MultiDomainGait | Gait, controller: Controller | None
 ) -> tuple[Gait, Controller]:
     """(the concatenated gait, the controller) of a two-domain walk: a
     :class:`~pedexo.gait.double_support.MultiDomainGait` walks by default with its
     :class:`~pedexo.simulation.two_domain_control.TwoDomainController`, its concatenated
     :class:`~pedexo.Gait` alone with :func:`default_controller` (both on the gait's own model,
-    as :func:`~pedexo.simulate`'s default; ``model`` is the simulated plant)."""
+    as :func:`~pedexo.simulate`'s default, whatever the simulated plant)."""
     if isinstance(gait, MultiDomainGait):
         return gait.gait, TwoDomainController(gait) if controller is None else controller
     return gait, default_controller(gait) if controller is None else controller
@@ -353,7 +353,7 @@ def simulate_double_support(
             raise InvalidInputError(name, getattr(opts, name), "off for a two-domain simulation")
     if opts.engine != "pedexo":
         raise InvalidInputError("engine", opts.engine, "'pedexo' for a two-domain simulation")
-    gait, controller = two_domain_inputs(model, gait, controller)
+    gait, controller = two_domain_inputs(gait, controller)
     loop = TwoDomainLoop(model, controller, opts)
     x0 = np.concatenate([gait.q[0], gait.dq[0]])
     record, extra = _run(loop, x0, _DS if double_support else _SS)

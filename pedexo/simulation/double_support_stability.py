@@ -85,7 +85,7 @@ def double_support_stability(
     """
     opts = as_sim_options(options).replace(**{"rtol": 1e-10, "atol": 1e-12, **overrides})
     opts = opts.validated()
-    gait, controller = two_domain_inputs(model, gait, controller)
+    gait, controller = two_domain_inputs(gait, controller)
     loop = TwoDomainLoop(model, controller, opts)
     nominal: list[bool] = []  # the heel strike's mode at the first state
     steps: dict[bytes, tuple[float, float]] = {}  # (double support, period) by state

@@ -110,17 +110,16 @@ def run_ticks(
     qfrc[:] = 0.0  # the motors' four dofs are the same either way; the rest stays zero
     # a controller with on_contact is told at each tick whether both feet are down, as a load
     # cell reports it: the trailing foot's mean normal force over the last tick (a stiff sole's
-    # contact flickers within a tick) above LOADED body weights; at the start, the first state's
-    report = getattr(controller, "on_contact", None)
+    # contact flickers within a tick) above LOADED body weights; before any physics step, down
+    # (the walk starts at a touchdown, as trailing_since = 0 says)
+    on_contact = getattr(controller, "on_contact", None)
+    report = on_contact if callable(on_contact) else None
     loaded = LOADED * float(np.sum(m.body_mass)) * abs(float(m.opt.gravity[2]))
     trailing_fz, trailing_n = 0.0, 0
     for _ in range(n_ticks):
         q, dq = w.pinned_state(LEGS[s])
-        if callable(report):
-            if trailing_n:
-                report(trailing_fz / trailing_n > loaded)
-            else:
-                report(trailing_since is not None)
+        if report is not None:
+            report(trailing_fz / trailing_n > loaded if trailing_n else True)
             trailing_fz, trailing_n = 0.0, 0
         u = np.asarray(controller(q, dq), dtype=float)
         if o.saturate:
@@ -144,8 +143,9 @@ def run_ticks(
             fx_sum += fx
             fz_sum += fz
             n_sum += 1
-            trailing_fz += ext.item(body[1 - s], 5) if d.ncon else 0.0
-            trailing_n += 1
+            if report is not None:
+                trailing_fz += ext.item(body[1 - s], 5) if d.ncon else 0.0
+                trailing_n += 1
             if landing is not None:
                 landing["impulse"] += (fx * TIMESTEP, fz * TIMESTEP)
                 if not swing_down:

@@ -139,10 +139,12 @@ class TwoDomainController:
     def double_support_torques(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """The double-support law of the module at (q, dq) [N·m]."""
         single = self.single
-        s = (self.model.phase_variable(q) - single.theta_min) / single.theta_span
-        u_ff = single.feedforward(float(np.clip(s, 0.0, 1.0)))
-        sol, S, qe, dqe = self.double.torque_response(q, dq, u_ff)
+        # the solution is affine in u: its kinematics give the phase θ = x before u*(θ) is known
+        sol, S, qe, dqe = self.double.torque_response(q, dq, np.zeros(4))
         x, x_rate = qe[0], dqe[0]
+        s = (x - single.theta_min) / single.theta_span
+        u_ff = single.feedforward(float(np.clip(s, 0.0, 1.0)))
+        sol = sol + S @ u_ff
         rate, height, pitch = self._path
         at = float(np.clip(x, rate.x[0], rate.x[-1]))
         w = self.frequency
