@@ -19,7 +19,7 @@ from .gait import (
     Gait,
     NormativeComparison,
     NormativeOptions,
-    assistance,
+    assistance_if_known,
     compare_to_normative,
 )
 from .gait.budget import check_share_inputs
@@ -110,9 +110,9 @@ def add_assistance_arguments(parser: argparse.ArgumentParser) -> None:
 def assistance_of(gait: Gait, args: argparse.Namespace) -> Assistance | None:
     """The shares of ``gait``'s torques under the flags of :func:`add_assistance_arguments`
     (None when the gait records no child's mass)."""
-    if gait.child.get("mass") is None:
-        return None
-    return assistance(gait, fraction=args.assist_fraction, child_capacity=args.child_capacity)
+    return assistance_if_known(
+        gait, fraction=args.assist_fraction, child_capacity=args.child_capacity
+    )
 
 
 def check_assistance_arguments(args: argparse.Namespace) -> None:

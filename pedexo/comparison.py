@@ -25,7 +25,7 @@ from .gait import (
     MotorBudget,
     NormativeComparison,
     Spatiotemporal,
-    assistance,
+    assistance_if_known,
     compare_to_normative,
 )
 from .paper import PAPER
@@ -91,6 +91,7 @@ def walk_figures(
     contact = sim.contact_margins()
     valid = checked.completed and sim.impact_flags.all()
     gait = sim.gait
+    share = assistance_if_known(gait)
     out: dict[str, Any] = {
         "optimized_period": gait.step_period,
         "optimized_length": gait.step_length,
@@ -115,7 +116,7 @@ def walk_figures(
         "spectral_radius": stability.spectral_radius if stability is not None else None,
         "stable": stability.stable if stability is not None else None,
         "normative": _normative_figures(compare_to_normative(gait)),
-        "assistance": assistance(gait).to_dict() if gait.child.get("mass") else None,
+        "assistance": share.to_dict() if share is not None else None,
     }
     if mujoco is not None:
         last = min(10, len(mujoco.step_periods), len(periods))

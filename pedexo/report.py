@@ -18,7 +18,7 @@ from .fitting import (
     combined_links,
     exoskeleton_components,
 )
-from .gait import Assistance, Gait, assistance
+from .gait import Assistance, Gait, assistance_if_known
 from .paper import PAPER
 
 __all__ = [
@@ -186,8 +186,7 @@ def gait_results_table(gait: Gait, share: Assistance | None = None) -> str:
             f"build {gait.stats.get('build_time', 0):.2f} s",
         ],
     ]
-    if share is None and gait.child.get("mass") is not None:
-        share = assistance(gait)
+    share = assistance_if_known(gait) if share is None else share
     if share is not None:
         rows += assistance_rows(share)
     active = gait.stats.get("active_constraints", {})

@@ -19,7 +19,13 @@ Input: a :class:`~pedexo.BipedModel` and a :class:`~pedexo.Child`. Output: a :cl
 
 from __future__ import annotations
 
-from .budget import Assistance, MotorBudget, assistance, normative_torque_weights
+from .budget import (
+    Assistance,
+    MotorBudget,
+    assistance,
+    assistance_if_known,
+    normative_torque_weights,
+)
 from .gait import Gait
 from .manifold import Manifold
 from .normative import NormativeComparison, NormativeOptions, compare_to_normative
@@ -47,6 +53,7 @@ __all__ = [
     "ReferenceGait",
     "Spatiotemporal",
     "assistance",
+    "assistance_if_known",
     "compare_to_normative",
     "normative_torque_weights",
     "optimize_gait",

@@ -38,6 +38,7 @@ __all__ = [
     "Assistance",
     "MotorBudget",
     "assistance",
+    "assistance_if_known",
     "assistance_share",
     "check_share_inputs",
     "motor_mean_squares",
@@ -260,6 +261,21 @@ def assistance(
         normative_peak=normative_peaks(speed) * float(mass),
         joint_speed_peak=np.max(np.abs(omega), axis=0),
     )
+
+
+def assistance_if_known(
+    gait: Gait,
+    *,
+    fraction: float = 1.0,
+    child_capacity: float | None = None,
+    budget: MotorBudget | None = None,
+) -> Assistance | None:
+    """:func:`assistance` of a gait that records its child's mass; ``None`` for one that does
+    not (a gait of a bare URDF: no child, no normative moments to share against). The reports
+    and the commands show the shares when they can."""
+    if gait.child.get("mass") is None:
+        return None
+    return assistance(gait, fraction=fraction, child_capacity=child_capacity, budget=budget)
 
 
 def check_share_inputs(

@@ -3,14 +3,21 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 from importlib.resources import files
 
 import numpy as np
 import pytest
 
-from pedexo.errors import OutOfRangeError
-from pedexo.gait.budget import MotorBudget, assistance, assistance_share, normative_moments
+from pedexo.errors import InvalidInputError, OutOfRangeError
+from pedexo.gait.budget import (
+    MotorBudget,
+    assistance,
+    assistance_if_known,
+    assistance_share,
+    normative_moments,
+)
 
 
 def test_normative_peaks():
@@ -91,3 +98,15 @@ def test_the_fraction_and_the_childs_capacity(gait):
     ):
         with pytest.raises(OutOfRangeError, match=name):
             assistance(gait, **bad)
+
+
+def test_a_gait_without_a_childs_mass_has_no_shares(gait):
+    """assistance refuses a gait that records no child's mass; assistance_if_known, which the
+    reports use, gives None for it and assistance's own result otherwise."""
+    bare = dataclasses.replace(gait, child={k: v for k, v in gait.child.items() if k != "mass"})
+    with pytest.raises(InvalidInputError, match="mass"):
+        assistance(bare)
+    assert assistance_if_known(bare) is None
+    known = assistance_if_known(gait, fraction=0.5, child_capacity=1.0)
+    expected = assistance(gait, fraction=0.5, child_capacity=1.0)
+    assert known is not None and known.to_dict() == expected.to_dict()
