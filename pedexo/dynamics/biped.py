@@ -41,6 +41,7 @@ from .rocker import (
     foot_radius,
     inelastic_impact,
     sole_extent,
+    sole_offset,
     sole_pitch_range,
 )
 from .rooted import StanceRootedModel
@@ -155,6 +156,7 @@ class BipedModel:
         """Shank pitch range [rad] that keeps a rocker's contact on its sole (heel to toe)."""
         self.stance_pitch_gradient, self.swing_pitch_gradient = self._pitch_gradients()
         """∂φ/∂q (5,) of each shank's absolute pitch (constant on a planar chain)."""
+        self._stance_offset = sole_offset(0.0, self.foot_radius, self.sole_pitch_range)
         self.rooted = None if self.foot_radius else StanceRootedModel(model, stance_leg)
         """The pinned model as a chain rooted at the stance foot (point feet; ``None`` for
         rocker feet): M, C, G and the forward dynamics in one Pinocchio call each."""
@@ -277,16 +279,31 @@ class BipedModel:
         Jphi = self._Jphi_template.copy()
         Jphi[:2] = -Jf[_XZ, self._qcols]
         if self.foot_radius:
-            Jphi[0] += self.foot_radius * self.stance_pitch_gradient
+            self._add_stance_slope(Jphi, q)
         return Jphi
+
+    def foot_offset(self, q: np.ndarray, pitch_gradient: np.ndarray):
+        """(o, o', o'') of :func:`~pedexo.dynamics.rocker.sole_offset` for the foot whose
+        shank pitch is ``pitch_gradient`` · q: where its arc's centre sits over the foot's
+        ground origin, rolling on the sole or pivoting about its heel or toe."""
+        phi = float(np.dot(pitch_gradient, q))
+        return sole_offset(phi, self.foot_radius, self.sole_pitch_range)
+
+    def _add_stance_slope(self, Jphi: np.ndarray, q: np.ndarray) -> None:
+        """Jphi's hip rows += o'(φ) ∂φ/∂q of the stance foot (remembered for q_e, drift)."""
+        self._stance_offset = offset = self.foot_offset(q, self.stance_pitch_gradient)
+        k = self.stance_pitch_gradient
+        Jphi[0] += offset[1][0] * k
+        if offset[1][1]:
+            Jphi[1] += offset[1][1] * k
 
     def _extended_q(self, q: np.ndarray) -> np.ndarray:
         """q_e (7,) of the prepared configuration q."""
         foot = self._pin.updateFramePlacement(self.model, self.data, self._stance_foot).translation
         qe = np.empty(7)
-        R = self.foot_radius
-        qe[0] = R * float(self.stance_pitch_gradient @ q) - foot[0]
-        qe[1] = R - foot[2]
+        o = self._stance_offset[0] if self.foot_radius else (0.0, 0.0)
+        qe[0] = o[0] - foot[0]
+        qe[1] = o[1] - foot[2]
         qe[2:] = q
         return qe
 
@@ -357,10 +374,13 @@ class BipedModel:
         dJf = pin.getFrameJacobianTimeVariation(model, data, self._stance_foot, self._lwa)
         Jphi = self._Jphi_template.copy()
         Jphi[:2] = -Jf[_XZ, self._qcols]
-        if self.foot_radius:
-            Jphi[0] += self.foot_radius * self.stance_pitch_gradient
         Jphi_dot = np.zeros((7, 5))
         Jphi_dot[:2] = -dJf[_XZ, self._qcols]
+        if self.foot_radius:
+            self._add_stance_slope(Jphi, q)
+            k = self.stance_pitch_gradient
+            curvature = self._stance_offset[2]
+            Jphi_dot[:2] += np.outer(curvature, k) * float(k @ dq)
         dqe_pin = self._to_pin(Jphi @ dq)
         Ce = self._from_pin_matrix(pin.computeCoriolisMatrix(model, data, self._qz, dqe_pin))
         Me = self._mass_matrix_pin()
@@ -388,6 +408,11 @@ class BipedModel:
         drift = pin.getFrameClassicalAcceleration(model, data, self._stance_foot, self._lwa).linear
         ad = np.zeros(7)
         ad[0], ad[1] = -drift[0], -drift[2]
+        if self.foot_radius:  # d/dt (o'(φ) φ̇) = o'' φ̇² + o' φ̈: pivoting about an edge
+            curvature = self._stance_offset[2]
+            rate2 = float(self.stance_pitch_gradient @ dq) ** 2
+            ad[0] += curvature[0] * rate2
+            ad[1] += curvature[1] * rate2
         M = Jphi.T @ Me @ Jphi
         n = Jphi.T @ (Me @ ad + he)
         return M, n, Me, he, Jphi, ad
@@ -436,8 +461,18 @@ class BipedModel:
         ddq = pin_.aba(model, data, self._qz, vp, tau)
         pin_.forwardKinematics(model, data, self._qz, vp, ddq)
         acc = pin_.getFrameClassicalAcceleration(model, data, self._stance_foot, self._lwa)
-        # rocker feet: x is the material contact point's (slip) acceleration, a_C,x − R α_y
-        return np.array([acc.linear[0] - self.foot_radius * acc.angular[1], acc.linear[2]])
+        if not self.foot_radius:
+            return np.array([acc.linear[0], acc.linear[2]])
+        # rocker feet: the contact's acceleration d²/dt² (C − o(φ)) = a_C − o' α − o'' φ̇²
+        # (rolling: the slip a_C,x − R α and the arc's a_C,z; pivoting: the edge point's)
+        _, slope, curvature = self._stance_offset
+        alpha, rate2 = acc.angular[1], float(self.stance_pitch_gradient @ dq) ** 2
+        return np.array(
+            [
+                acc.linear[0] - slope[0] * alpha - curvature[0] * rate2,
+                acc.linear[2] - slope[1] * alpha - curvature[1] * rate2,
+            ]
+        )
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """Generalized forces (5,) that produce ddq: M ddq + C dq + G (row 0 must be 0 = B u)."""
@@ -458,17 +493,21 @@ class BipedModel:
         p = pin.updateFramePlacement(model, data, self._swing_foot).translation
         foot = pin.updateFramePlacement(model, data, self._stance_foot).translation
         q = self._qz[self._qcols]
-        roll = self.foot_radius * float(
-            (self.stance_pitch_gradient - self.swing_pitch_gradient) @ q
+        if not self.foot_radius:
+            return np.array([p[0] - foot[0], p[2] - foot[2]])
+        o_stance = self.foot_offset(q, self.stance_pitch_gradient)[0]
+        o_swing = self.foot_offset(q, self.swing_pitch_gradient)[0]
+        return np.array(
+            [p[0] - foot[0] + o_stance[0] - o_swing[0], p[2] - foot[2] + o_stance[1] - o_swing[1]]
         )
-        return np.array([p[0] - foot[0] + roll, p[2] - foot[2]])
 
     def swing_foot_jacobian(self, q: np.ndarray) -> np.ndarray:
         """∂E/∂q (2 × 5) of the pinned model."""
         Jphi = self._prepare(np.asarray(q, dtype=float))
         J = self._frame_jacobian(self._swing_foot) @ Jphi
         if self.foot_radius:
-            J[0] -= self.foot_radius * self.swing_pitch_gradient
+            slope = self.foot_offset(q, self.swing_pitch_gradient)[1]
+            J -= np.outer(slope, self.swing_pitch_gradient)
         return J
 
     def swing_foot_velocity(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -595,4 +634,5 @@ class BipedModel:
     def contact_point_jacobian(self, frame: int, pitch_gradient: np.ndarray) -> np.ndarray:
         """∂(material contact point of a rocker foot)/∂q_e (2 × 7) at the prepared state
         (:func:`pedexo.dynamics.rocker.contact_point_jacobian`)."""
-        return contact_point_jacobian(self._frame_jacobian(frame), self.foot_radius, pitch_gradient)
+        slope = self.foot_offset(self._qz[self._qcols], pitch_gradient)[1]
+        return contact_point_jacobian(self._frame_jacobian(frame), slope, pitch_gradient)

@@ -28,8 +28,13 @@ from ..errors import InvalidInputError
 from .biped import BipedModel
 from .casadi_rbd import CasadiDynamics
 from .rbd_tree import TreeParameters, frames, unroll
+from .rocker import sole_offset_symbolic
 
-__all__ = ["BipedCasadi", "structure_key"]
+__all__ = ["SOLE_PARAMETERS", "BipedCasadi", "structure_key"]
+
+SOLE_PARAMETERS = ("foot_radius", "sole_heel_pitch", "sole_toe_pitch")
+"""The parametric twin's last parameters with rocker feet: R [m] and the sole's pitch range
+[rad] (:attr:`~pedexo.BipedModel.sole_pitch_range`)."""
 
 
 class BipedCasadi:
@@ -64,7 +69,7 @@ class BipedCasadi:
             shape: the parametric functions serve every model with this key.
     """
 
-    def __init__(self, biped: BipedModel, *, parametric: bool = False) -> None:
+    def __init__(self, biped: BipedModel, *, parametric: bool = False, pivots: bool = True) -> None:
         self.biped = biped
         self.parametric = bool(parametric)
         dyn = CasadiDynamics(biped.model, parametric=parametric)
@@ -86,14 +91,15 @@ class BipedCasadi:
         qz = to_pin(ca.vertcat(0, 0, q))
         p_stance = dyn.frame_position(qz, stance, p)
         p_swing = dyn.frame_position(qz, swing, p)
-        # rocker feet (radius R, 0: point feet): the foot frame C is the arc's centre, rolling
-        # puts it at (R φ_stance, R) in the world (see pedexo.dynamics.biped.foot_radius)
+        # rocker feet (radius R, 0: point feet): the foot frame C is the arc's centre, at
+        # O + o(φ_stance) in the world, (R φ, R) while it rolls on its sole and the heel's or
+        # toe's point beyond (pedexo.dynamics.rocker.sole_offset)
         rocker = parametric and biped.foot_radius != 0.0
-        radius = ca.SX.sym("foot_radius")
-        R = radius if rocker else float(biped.foot_radius)
-        self.parameters: ca.SX = ca.vertcat(dyn.parameters, radius) if rocker else dyn.parameters
+        sole = ca.SX.sym("foot_radius"), ca.SX.sym("sole_heel_pitch"), ca.SX.sym("sole_toe_pitch")
+        R, heel, toe = sole if rocker else (float(biped.foot_radius), *_arc(biped, pivots))
+        self.parameters: ca.SX = ca.vertcat(dyn.parameters, *sole) if rocker else dyn.parameters
         self.parameter_names: tuple[str, ...] = dyn.tree_parameters.names + (
-            ("foot_radius",) if rocker else ()
+            SOLE_PARAMETERS if rocker else ()
         )
         self.structure: tuple = structure_key(biped)
         self.total_mass: Any = float(biped.total_mass)
@@ -103,7 +109,9 @@ class BipedCasadi:
             self.total_mass = ca.sum1(ca.vertcat(*masses))
         k_st = ca.DM(biped.stance_pitch_gradient).T
         k_sw = ca.DM(biped.swing_pitch_gradient).T
-        qe = ca.vertcat(R * ca.mtimes(k_st, q) - p_stance[0], R - p_stance[2], q)
+        o_st = sole_offset_symbolic(ca.mtimes(k_st, q), R, heel, toe)
+        o_sw = sole_offset_symbolic(ca.mtimes(k_sw, q), R, heel, toe)
+        qe = ca.vertcat(o_st[0] - p_stance[0], o_st[1] - p_stance[2], q)
         Jphi = ca.jacobian(qe, q)
         dqe = ca.mtimes(Jphi, dq)
         ddqe = ca.mtimes(ca.jacobian(dqe, q), dq) + ca.mtimes(Jphi, ddq)
@@ -113,7 +121,8 @@ class BipedCasadi:
         bias = ca.substitute(tau, ddq, ca.DM.zeros(5))
         B = ca.DM(biped.B)
         E = ca.vertcat(
-            p_swing[0] - p_stance[0] + R * ca.mtimes(k_st - k_sw, q), p_swing[2] - p_stance[2]
+            p_swing[0] - p_stance[0] + o_st[0] - o_sw[0],
+            p_swing[2] - p_stance[2] + o_st[1] - o_sw[1],
         )
         dE = ca.mtimes(ca.jacobian(E, q), dq)
 
@@ -121,8 +130,7 @@ class BipedCasadi:
         Me = from_pin_matrix(dyn.mass_matrix(qz, p), order)
         p_swing_xz = ca.vertcat(p_swing[0], p_swing[2])
         # ∂(the landing foot's material contact point in the world)/∂q_e
-        J_swing = ca.horzcat(ca.DM.eye(2), ca.jacobian(p_swing_xz, q))
-        J_swing[0, 2:] = J_swing[0, 2:] - R * k_sw
+        J_swing = ca.horzcat(ca.DM.eye(2), ca.jacobian(p_swing_xz - o_sw, q))
         J_stance = ca.horzcat(ca.DM.eye(2), -Jphi[:2, :])
         kkt = ca.blockcat([[Me, -J_swing.T], [J_swing, ca.DM.zeros(2, 2)]])
         sol = ca.solve(kkt, ca.vertcat(ca.mtimes(Me, dqe), ca.DM.zeros(2)))
@@ -179,9 +187,12 @@ class BipedCasadi:
         self.extended_mass_matrix = F("extended_mass_matrix", [q], [Me], ["q"], ["M_e"])
         self.stance_foot_jacobian = F("stance_foot_jacobian", [q], [J_stance], ["q"], ["J_f"])
 
-    def parameter_values(self, biped: BipedModel | None = None) -> np.ndarray:
+    def parameter_values(
+        self, biped: BipedModel | None = None, *, pivots: bool = True
+    ) -> np.ndarray:
         """``p`` (n,) of ``biped`` (default: the model built from), in the order of
-        :attr:`parameter_names` (SI units: m, kg, kg·m, kg·m²).
+        :attr:`parameter_names` (SI units: m, kg, kg·m, kg·m², rad); ``pivots`` as for the
+        functions that are not parametric.
 
         Raises:
             InvalidInputError: ``biped`` has another structure (:attr:`structure`).
@@ -193,7 +204,7 @@ class BipedCasadi:
             )
         values = self._dynamics.parameter_values(biped.model)
         if "foot_radius" in self.parameter_names:
-            values = np.append(values, float(biped.foot_radius))
+            values = np.append(values, [float(biped.foot_radius), *_arc(biped, pivots)])
         return values
 
     @functools.cached_property
@@ -219,6 +230,13 @@ class BipedCasadi:
             "stance_foot_jacobian",
         ]
         return {name: getattr(self, name) for name in names}
+
+
+def _arc(biped: BipedModel, pivots: bool) -> tuple[float, float]:
+    """The pitch range [rad] of the rocker's rolling: the sole's with ``pivots`` (the foot
+    pivots about its heel or toe beyond it), else (−∞, ∞) (the arc goes on: the smooth
+    extension an optimizer that holds the contact on the sole uses)."""
+    return biped.sole_pitch_range if pivots else (-np.inf, np.inf)
 
 
 def structure_key(biped: BipedModel) -> tuple:

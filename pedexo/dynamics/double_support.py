@@ -43,7 +43,7 @@ import pinocchio as pin
 from .biped import BipedModel
 from .casadi_twin import BipedCasadi
 from .contacts import point_contacts
-from .rocker import contact_point_jacobian, inelastic_impact
+from .rocker import contact_point_jacobian, inelastic_impact, sole_offset
 
 __all__ = ["DoubleSupportCasadi", "DoubleSupportModel"]
 
@@ -128,9 +128,12 @@ class DoubleSupportModel:
     :class:`DoubleSupportCasadi` and the open-loop verification of a multi-domain gait).
 
     Pinned coordinates with the leading foot as the stance foot (``biped.stance_leg``).
+    Rocker feet pivot about their heel or toe beyond the sole
+    (:func:`~pedexo.dynamics.rocker.sole_offset`); with ``pivots`` False the arcs go on past
+    it (the geometry an optimizer that holds the contacts on the soles designs with).
     """
 
-    def __init__(self, biped: BipedModel) -> None:
+    def __init__(self, biped: BipedModel, *, pivots: bool = True) -> None:
         self.biped = biped
         self.model = biped.model
         self.data = biped.model.createData()
@@ -139,6 +142,8 @@ class DoubleSupportModel:
         self.trail = biped.swing_foot_frame
         self.B_e = biped.B_e
         self.radius = float(biped.foot_radius)
+        self.pivots = bool(pivots)
+        self._arc = biped.sole_pitch_range if pivots else (-np.inf, np.inf)
         self._feet = (
             (self.lead, biped.stance_pitch_gradient),
             (self.trail, biped.swing_pitch_gradient),
@@ -160,12 +165,16 @@ class DoubleSupportModel:
         pin.forwardKinematics(m, d, qp, vp, np.zeros(7))
         pin.computeJointJacobians(m, d, qp)
         rows, drift = [], []
+        q = np.asarray(q, float)
         for frame, gradient in self._feet:
             J = pin.getFrameJacobian(m, d, frame, self._lwa)[[0, 2]][:, self.index]
-            # a rocker's rolling constraint (C_x − R φ, C_z): R φ is linear in q, no drift
+            # a rocker's contact constraint C − o(φ) (pedexo.dynamics.rocker.sole_offset):
+            # its drift a_C − o''(φ) φ̇², rolling (C_x − R φ, C_z) without the o'' term
             a = pin.getFrameClassicalAcceleration(m, d, frame, self._lwa).linear
-            rows.append(contact_point_jacobian(J, self.radius, gradient))
-            drift.append(a[[0, 2]])
+            _, slope, curvature = sole_offset(float(gradient @ q), self.radius, self._arc)
+            rows.append(contact_point_jacobian(J, slope, gradient))
+            rate2 = float(np.dot(gradient, dq)) ** 2
+            drift.append(a[[0, 2]] - np.asarray(curvature) * rate2)
         return Me, he, np.vstack(rows), np.concatenate(drift), qe, dqe
 
     def torque_response(self, q, dq, u) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from .biped import BipedModel
 from .contacts import point_contacts
+from .rocker import sole_offset
 
 __all__ = ["PhaseTorque", "PinnedDynamics"]
 
@@ -67,8 +68,12 @@ class PinnedDynamics:
         self._Jphi = np.vstack([np.zeros((2, 5)), np.eye(5)])
         self._ix, self._iz = int(self._idx[0]), int(self._idx[1])
         # rocker feet (pedexo.dynamics.biped.foot_radius): the foot frame is the arc's centre C,
-        # which rolls: C = (R φ, R), φ = k·q the stance shank's absolute pitch
+        # at O + o(φ) over the foot's ground origin, φ = k·q the stance shank's absolute pitch:
+        # (R φ, R) while it rolls, the heel or toe held beyond (pedexo.dynamics.rocker)
         self.R = float(biped.foot_radius)
+        self._sole = biped.sole_pitch_range
+        self._offset = sole_offset(0.0, self.R, self._sole)
+        self._rate = 0.0
         self._k = np.asarray(biped.stance_pitch_gradient, dtype=float)
         self._k_sw = np.asarray(biped.swing_pitch_gradient, dtype=float)
         self._force = np.zeros(2)
@@ -104,11 +109,12 @@ class PinnedDynamics:
         vh = Jq @ dq
         foot = self._oMf[self._stance].translation
         if self.R:
-            roll = self.R * float(self._k @ dq)
-            v[self._ix] = roll - vh[0]
-            v[self._iz] = -vh[1]
-            self.hip_height = self.R - foot[2]
-            return self.R * float(self._k @ q) - foot[0], roll - vh[0]
+            self._rate = rate = float(self._k @ dq)
+            self._offset = (o, slope, _) = sole_offset(float(self._k @ q), self.R, self._sole)
+            v[self._ix] = slope[0] * rate - vh[0]
+            v[self._iz] = slope[1] * rate - vh[1]
+            self.hip_height = o[1] - foot[2]
+            return o[0] - foot[0], slope[0] * rate - vh[0]
         v[self._ix] = -vh[0]
         v[self._iz] = -vh[1]
         self.hip_height = -foot[2]
@@ -145,21 +151,27 @@ class PinnedDynamics:
         return a if self._identity else a[self._idx]
 
     def _rolling_acceleration(self) -> np.ndarray:
-        """Extended accelerations of rocker feet: KKT with the rolling constraint
-        (C̈_x − R φ̈, C̈_z) = 0 on M_e q̈_e + h_e = B_e u + J_cᵀ F, J_c = J_C − R (∂φ/∂q_e, 0)."""
+        """Extended accelerations of rocker feet: KKT with the contact constraint
+        d²/dt² (C − o(φ)) = 0 on M_e q̈_e + h_e = B_e u + J_cᵀ F, J_c = J_C − o'(φ) ∂φ/∂q_e
+        (rolling: (C̈_x − R φ̈, C̈_z) = 0), its drift J̇_C q̇_e − o''(φ) φ̇²."""
         pm, data, idx = self.pin_model, self.data, self._idx
         Me = pin.crba(pm, data, self._qz)
         h = pin.nonLinearEffects(pm, data, self._qz, self._v)
         J = pin.computeFrameJacobian(pm, data, self._qz, self._stance, self._lwa)
+        _, slope, curvature = self._offset
         Jc = J[0:3:2].copy()
-        Jc[0] -= self.R * J[4]
+        Jc[0] -= slope[0] * J[4]
+        Jc[1] -= slope[1] * J[4]
         pin.forwardKinematics(pm, data, self._qz, self._v, np.zeros(7))
         drift = pin.getFrameClassicalAcceleration(pm, data, self._stance, self._lwa).linear
+        rate2 = self._rate**2
         K = np.zeros((9, 9))
         K[:7, :7] = Me
         K[:7, 7:] = -Jc.T
         K[7:, :7] = Jc
-        rhs = np.concatenate([self._tau - h, [-drift[0], -drift[2]]])
+        rhs = np.concatenate(
+            [self._tau - h, [curvature[0] * rate2 - drift[0], curvature[1] * rate2 - drift[2]]]
+        )
         sol = np.linalg.solve(K, rhs)
         self._force = sol[7:]
         a = sol[:7]
@@ -185,8 +197,15 @@ class PinnedDynamics:
         ddq = pin.aba(pm, data, self._qz, self._v, self._tau)
         pin.forwardKinematics(pm, data, self._qz, self._v, ddq)
         acc = pin.getFrameClassicalAcceleration(pm, data, self._stance, self._lwa)
-        # rocker feet: x is the material contact point's (slip) acceleration, a_C,x − R α_y
-        return float(acc.linear[0] - self.R * acc.angular[1]), float(acc.linear[2])
+        if not self.R:
+            return float(acc.linear[0]), float(acc.linear[2])
+        # rocker feet: the contact's acceleration d²/dt² (C − o(φ)) = a_C − o' α − o'' φ̇²
+        _, slope, curvature = self._offset
+        alpha, rate2 = float(acc.angular[1]), self._rate**2
+        return (
+            float(acc.linear[0] - slope[0] * alpha - curvature[0] * rate2),
+            float(acc.linear[2] - slope[1] * alpha - curvature[1] * rate2),
+        )
 
     def swing_foot(self) -> tuple[float, float]:
         """(E_h, E_v) of the prepared state [m]: swing foot relative to the stance foot."""
@@ -196,8 +215,12 @@ class PinnedDynamics:
         pin.updateFramePlacement(pm, data, self._stance)
         sw = self._oMf[self._swing].translation
         st = self._oMf[self._stance].translation
-        roll = self.R * float((self._k - self._k_sw) @ self._qz[self._qidx]) if self.R else 0.0
-        return float(sw[0] - st[0] + roll), float(sw[2] - st[2])
+        if not self.R:
+            return float(sw[0] - st[0]), float(sw[2] - st[2])
+        q = self._qz[self._qidx]
+        o_st = sole_offset(float(self._k @ q), self.R, self._sole)[0]
+        o_sw = sole_offset(float(self._k_sw @ q), self.R, self._sole)[0]
+        return float(sw[0] - st[0] + o_st[0] - o_sw[0]), float(sw[2] - st[2] + o_st[1] - o_sw[1])
 
     def mass_matrix(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M (5 × 5) of the pinned model, J_φ (7 × 5), M_e (7 × 7)) at the prepared state
@@ -208,7 +231,9 @@ class PinnedDynamics:
         Jphi = self._Jphi
         Jphi[:2] = -self._J
         if self.R:
-            Jphi[0] += self.R * self._k
+            slope = self._offset[1]
+            Jphi[0] += slope[0] * self._k
+            Jphi[1] += slope[1] * self._k
         return Jphi.T @ Me @ Jphi, Jphi.copy(), Me.copy()
 
     # -- many states -------------------------------------------------------------------------

@@ -9,12 +9,23 @@ With R = 0 it is the paper's point foot.
 
 The arc touches the ground only where the foot has a sole, heel to toe (the foot link's visual
 box ``<side>_sole``, ``urdf/config/child.yaml``): on flat ground P lies R sin φ in front of C
-along the foot, so the contact stays on the sole while φ is in :func:`sole_pitch_range`. Past
-the toe a real foot would pivot about its toe (the heel rises), behind the heel about the heel.
+along the foot, so the contact rolls on the sole while φ is in :func:`sole_pitch_range`
+[φ_h, φ_t]. Past the toe the foot pivots about its toe (the heel rises), behind the heel about
+the heel: the contact is then that edge, a fixed point of the foot.
 
-This module holds the geometry shared by :class:`~pedexo.dynamics.BipedModel` and
-:class:`~pedexo.dynamics.PinnedDynamics`: the radius and the sole of a URDF, the Jacobian of P,
-and the inelastic impact (12) of a rolling contact.
+Both cases are one map (:func:`sole_offset`): C = O + o(φ) with O the foot's fixed ground
+origin (where P is at φ = 0 when rolling) and, with e = clip(φ, φ_h, φ_t) and d = φ − e,
+
+    o(φ) = (R e + R sin d, R cos d):   (R φ, R) while rolling (d = 0), and the arc's edge point
+                                         (R sin(e − φ), −R cos(e − φ)) from C held still outside.
+
+o is continuously differentiable; o'' jumps at the edges (the contact point's acceleration
+changes when the foot starts to pivot), as a rigid foot's does.
+
+This module holds the geometry shared by :class:`~pedexo.dynamics.BipedModel`,
+:class:`~pedexo.dynamics.PinnedDynamics`, the CasADi twin and the double-support model: the
+radius and the sole of a URDF, the offset o and its derivatives, the Jacobian of the contact
+point, and the inelastic impact (12) of a foot contact.
 """
 
 from __future__ import annotations
@@ -22,6 +33,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 
+import casadi as ca
 import numpy as np
 
 __all__ = [
@@ -29,8 +41,33 @@ __all__ = [
     "foot_radius",
     "inelastic_impact",
     "sole_extent",
+    "sole_offset",
+    "sole_offset_symbolic",
     "sole_pitch_range",
 ]
+
+Pair = tuple[float, float]
+
+
+def sole_offset(phi: float, radius: float, pitch_range: Pair) -> tuple[Pair, Pair, Pair]:
+    """(o, o', o'') of the foot at shank pitch φ [rad] (see the module): o (x, z) [m] the arc
+    centre's position over the foot's ground origin, o' = do/dφ [m/rad] and o'' [m/rad²].
+    ``pitch_range`` (φ_h, φ_t): :func:`sole_pitch_range` ((−∞, ∞): an endless arc)."""
+    R = radius
+    e = min(max(phi, pitch_range[0]), pitch_range[1])
+    d = phi - e
+    if d == 0.0:
+        return (R * phi, R), (R, 0.0), (0.0, 0.0)
+    s, c = math.sin(d), math.cos(d)
+    return (R * (e + s), R * c), (R * c, -R * s), (-R * s, -R * c)
+
+
+def sole_offset_symbolic(phi, radius, heel, toe):
+    """o(φ) (2,) of :func:`sole_offset` as a CasADi expression of φ (``radius``, ``heel`` and
+    ``toe`` pitches numbers or symbols)."""
+    e = ca.fmin(ca.fmax(phi, heel), toe)
+    d = phi - e
+    return ca.vertcat(radius * (e + ca.sin(d)), radius * ca.cos(d))
 
 
 def foot_radius(urdf: str | None) -> float:
@@ -77,19 +114,21 @@ def sole_pitch_range(extent: tuple[float, float] | None, radius: float) -> tuple
 
 
 def contact_point_jacobian(
-    frame_jacobian: np.ndarray, radius: float, pitch_gradient: np.ndarray
+    frame_jacobian: np.ndarray, slope: Pair, pitch_gradient: np.ndarray
 ) -> np.ndarray:
     """∂P/∂q_e (2 × 7) of the material contact point P of a rocker foot.
 
     Args:
         frame_jacobian: ∂C/∂q_e (2 × 7), rows x and z of the foot frame C in the world.
-        radius: R [m].
+        slope: o'(φ) (2,) [m/rad] of :func:`sole_offset` at the foot's pitch; (R, 0) while
+            it rolls.
         pitch_gradient: ∂φ/∂q (5,) of the foot's absolute pitch (constant on a planar chain).
 
-    v_P = v_C + ω × (0, 0, −R), so only x changes: ẋ_P = ẋ_C − R φ̇.
+    v_P = v_C − o'(φ) φ̇: while rolling v_C + ω × (0, 0, −R), so only x changes, ẋ_P = ẋ_C − R φ̇;
+    on an edge v_C + ω × (the edge from C).
     """
     J = np.array(frame_jacobian, dtype=float)
-    J[0, 2:] -= radius * np.asarray(pitch_gradient, dtype=float)
+    J[:, 2:] -= np.outer(slope, np.asarray(pitch_gradient, dtype=float))
     return J
 
 

@@ -58,6 +58,7 @@ from .multidomain_transcription import (
     DoubleSupportOptions,
     MultiDomainTranscription,
 )
+from .parametric import design_pivots
 from .reference import reference_gait
 from .schwartz import read_schwartz_csv
 from .solver import pin_blas_threads
@@ -161,7 +162,7 @@ def optimize_multidomain_gait(
     bounds = targets.bounds(o.n_sd)
     events = _events(reference.speed_group)
     started = time.perf_counter()
-    sym = BipedCasadi(model)
+    sym = BipedCasadi(model, pivots=design_pivots(o))
     ds = DoubleSupportCasadi(sym)
     torque_bounds = o.joint_torque_bounds(child.mass, speed)
     scale = o.torque_scale(child.mass)

@@ -47,7 +47,7 @@ from .budget import motor_mean_squares
 from .collocation import collocation
 from .gait import Gait
 from .options import GaitOptions
-from .parametric import sole_bounds
+from .parametric import design_pivots, sole_bounds
 from .problem import GaitProblem
 from .reference import ReferenceGait, reference_gait
 from .solver import Progress, Report, active_constraints, ipopt_options, run, violations
@@ -335,7 +335,8 @@ def direct_solution(
     bounds = spatiotemporal(child.leg_length, speed).bounds(opts.n_sd)
     torque_bounds = opts.joint_torque_bounds(child.mass, speed)
     scale = opts.torque_scale(child.mass)
-    tr = Transcription(model, BipedCasadi(model), reference, bounds, opts, torque_bounds, scale)
+    sym = BipedCasadi(model, pivots=design_pivots(opts))
+    tr = Transcription(model, sym, reference, bounds, opts, torque_bounds, scale)
     progress = Progress(tr.x.numel(), tr.g.numel())
     progress.reset(report, tr.lbg, tr.ubg)
     nlp = {"x": tr.x, "f": tr.objective, "g": tr.g}

@@ -43,7 +43,7 @@ from .options import GaitOptions
 from .reference import ReferenceGait
 from .solver import Progress, ipopt_options
 
-__all__ = ["Bounds", "ParametricTranscription", "sole_bounds"]
+__all__ = ["Bounds", "ParametricTranscription", "design_pivots", "sole_bounds"]
 
 _PATH_LABELS = (
     *(f"dynamics[{i}]" for i in range(5)),
@@ -64,6 +64,15 @@ class Bounds:
     ubx: np.ndarray
     lbg: np.ndarray
     ubg: np.ndarray
+
+
+def design_pivots(options: GaitOptions) -> bool:
+    """Whether the optimizer's rocker pivots about its heel and toe beyond the sole
+    (:func:`~pedexo.dynamics.rocker.sole_offset`): without ``sole_contact``. With it the
+    contact is held on the sole, where the two geometries agree, and the optimizer's arc goes
+    on past the sole (the smooth extension: the pivot's contact acceleration jumps at the
+    edges, a discontinuity IPOPT's iterates would otherwise cross)."""
+    return not options.sole_contact
 
 
 def sole_bounds(biped: BipedModel, options: GaitOptions) -> tuple[float, float]:
@@ -370,13 +379,16 @@ class ParametricTranscription:
         reference: ReferenceGait,
         table5: dict[str, tuple[float, float]],
         torque_scale: float = 1.0,
+        pivots: bool = False,
     ) -> np.ndarray:
-        """The NLP's parameter vector for ``model`` (its physics through ``sym``), the reference
+        """The NLP's parameter vector for ``model`` (its physics through ``sym``, the rocker
+        pivoting at its sole's edges with ``pivots``, :func:`design_pivots`), the reference
         angles of ``reference`` at the points [rad], the speed bounds [m/s] and the torque
         term's scale (:meth:`GaitOptions.torque_scale` of the child)."""
         angles = np.asarray(reference.evaluate(self.tau), dtype=float)  # (P, 4)
         speeds = np.asarray(table5["speed"], float)
-        return np.concatenate([sym.parameter_values(model), angles.ravel(), speeds, [torque_scale]])
+        physics = sym.parameter_values(model, pivots=pivots)
+        return np.concatenate([physics, angles.ravel(), speeds, [torque_scale]])
 
     def bounds(
         self,

@@ -57,7 +57,7 @@ from ..errors import SolverError
 from ..fitting import Child, FrameFit
 from .gait import Gait
 from .options import GaitOptions
-from .parametric import Bounds, ParametricTranscription
+from .parametric import Bounds, ParametricTranscription, design_pivots
 from .reference import reference_gait
 from .solver import Report, active_constraints, bounds_reached, run, violations
 from .spatiotemporal import spatiotemporal
@@ -352,7 +352,14 @@ class GaitProblem:
         tr = built.transcription
         torque_bounds = opts.joint_torque_bounds(child.mass, speed)
         bounds = tr.bounds(model, table5, opts, torque_bounds)
-        p = tr.parameters(built.sym, model, reference, table5, opts.torque_scale(child.mass))
+        p = tr.parameters(
+            built.sym,
+            model,
+            reference,
+            table5,
+            opts.torque_scale(child.mass),
+            pivots=design_pivots(opts),
+        )
         solve_started = time.perf_counter()
         warm = initial is not None
         if initial is not None:

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..dynamics import BipedModel
 from ..dynamics.casadi_rbd import CasadiDynamics
+from ..dynamics.rocker import sole_offset_symbolic
 from ..fitting import actuator
 from .controllers import FeedforwardPD, PhasePD
 from .events import Event
@@ -131,13 +132,14 @@ class CompiledModel:
 def _dynamics(biped: BipedModel) -> tuple[ca.Function, ca.Function]:
     """(dynamics, kinematics) functions of :class:`CompiledModel`.
 
-    A rocker foot (radius R, its frame the arc's centre) rolls without slipping on flat
-    ground, a holonomic constraint: with the stance shank's absolute pitch φ = k·q the centre
-    is at (R φ, R), so the hip is at (R φ − p_x, R − p_z) for the foot's frame p relative to
-    the hip, and E_h gains R (φ_st − φ_sw) (:meth:`~pedexo.BipedModel.swing_foot`). In the
-    coordinates (c, q) with c that constraint (slip, height), c = 0, the contact Jacobian is
-    still [I, 0]: F and a_free (the contact point's slip and the centre's normal
-    acceleration) follow as for a point foot (R = 0)."""
+    A rocker foot (radius R, its frame the arc's centre) rolls without slipping on its sole
+    and pivots about its heel or toe beyond it, a holonomic constraint: with the stance
+    shank's absolute pitch φ = k·q the centre is at o(φ) over the foot's ground origin
+    ((R φ, R) while rolling, :func:`~pedexo.dynamics.rocker.sole_offset`), so the hip is at
+    o(φ) − p for the foot's frame p relative to the hip, and E gains o(φ_st) − o(φ_sw)
+    (:meth:`~pedexo.BipedModel.swing_foot`). In the coordinates (c, q) with c that
+    constraint (slip, height), c = 0, the contact Jacobian is still [I, 0]: F and a_free (the
+    contact's acceleration c̈) follow as for a point foot (R = 0)."""
     pm = biped.model
     rbd = CasadiDynamics(pm)
     order = np.asarray(biped.pin_index)  # our extended index -> Pinocchio velocity index
@@ -158,7 +160,10 @@ def _dynamics(biped: BipedModel) -> tuple[ca.Function, ca.Function]:
     R = float(biped.foot_radius)
     phi_stance = ca.dot(ca.DM(np.asarray(biped.stance_pitch_gradient, float)), q)
     phi_swing = ca.dot(ca.DM(np.asarray(biped.swing_pitch_gradient, float)), q)
-    qe = ca.vertcat(R * phi_stance - p_stance[0], R - p_stance[2], q)
+    heel, toe = biped.sole_pitch_range
+    o_st = sole_offset_symbolic(phi_stance, R, heel, toe)
+    o_sw = sole_offset_symbolic(phi_swing, R, heel, toe)
+    qe = ca.vertcat(o_st[0] - p_stance[0], o_st[1] - p_stance[2], q)
     Jphi = ca.jacobian(qe, q)
     dqe = ca.mtimes(Jphi, dq)
     ddqe = ca.mtimes(ca.jacobian(dqe, q), dq) + ca.mtimes(Jphi, ddq)
@@ -185,7 +190,7 @@ def _dynamics(biped: BipedModel) -> tuple[ca.Function, ca.Function]:
     a_free = -ca.vertcat(Lam[1, 1] * F[0] - Lam[0, 1] * F[1], Lam[0, 0] * F[1] - Lam[1, 0] * F[0])
     a_free = a_free / det
     E = ca.vertcat(
-        p_swing[0] - p_stance[0] + R * (phi_stance - phi_swing), p_swing[2] - p_stance[2]
+        p_swing[0] - p_stance[0] + o_st[0] - o_sw[0], p_swing[2] - p_stance[2] + o_st[1] - o_sw[1]
     )
     dynamics = ca.Function(
         "pinned_dynamics",

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -58,7 +58,6 @@ from ..gait.double_support import MultiDomainGait
 from .controllers import Controller, default_controller
 from .options import SimOptions, as_sim_options
 from .result import RunRecord, Simulation, build_simulation
-from .sole import check_sole
 from .two_domain_control import TwoDomainController
 
 __all__ = ["TwoDomainLoop", "simulate_double_support", "two_domain_inputs"]
@@ -75,6 +74,11 @@ _UNSUPPORTED = {
     "push": "push",
     "reflected_inertia": "reflected_inertia",
 }
+
+
+_CONTACT_EVENTS = ("trailing_friction", "trailing_liftoff", "normal", "friction", "liftoff")
+"""Double support's contact events that a trailing rocker's lift-off from its sole's edge
+explains (:meth:`TwoDomainLoop.leaves_from_its_edge`: the forces jump there)."""
 
 
 class TwoDomainLoop:
@@ -218,6 +222,24 @@ class TwoDomainLoop:
             )
         e = self.model.swing_foot(x[:5])
         return "scuffing", f"swing foot at height {e[1] * 1e3:.2f} mm, {e[0] * 1e3:.1f} mm ahead"
+
+    def leaves_from_its_edge(self, x: np.ndarray) -> bool:
+        """The trailing rocker has just reached its toe's (or heel's) edge, where it would
+        pivot, and pivoting would need the ground to pull it (F_t,z ≤ 0 just past the edge):
+        the foot leaves the ground from that edge instead, a lift-off. (The contact force
+        jumps at the edge, :func:`~pedexo.dynamics.rocker.sole_offset`: a rolling foot that
+        reaches its toe quickly cannot stay on it.)"""
+        model = self.model
+        k = model.swing_pitch_gradient
+        phi = float(k @ x[:5])
+        edges = [e for e in model.sole_pitch_range if np.isfinite(e) and abs(phi - e) < 1e-7]
+        if not edges or not model.foot_radius:
+            return False
+        beyond = np.array(x, dtype=float)
+        j = int(np.argmax(np.abs(k)))
+        past = 1e-9 if edges[0] == model.sole_pitch_range[1] else -1e-9
+        beyond[j] += (edges[0] + past - phi) / k[j]
+        return bool(self._solve(_DS, beyond)["F_t"][1] <= 0.0)
 
     def unloaded(self, x: np.ndarray) -> bool:
         """The trailing foot's normal force is below :data:`LIFTOFF_FORCE` × m g: where it
@@ -366,7 +388,6 @@ def simulate_double_support(
 def _run(loop: TwoDomainLoop, x0: np.ndarray, domain: str) -> tuple[RunRecord, dict[str, Any]]:
     walk = _Walk(loop, loop.options.duration, loop.options.max_steps, sample=True)
     walk.run(x0, domain)
-    walk.cut_off_sole()
     return _outputs(loop, walk)
 
 
@@ -382,6 +403,7 @@ class _Walk:
         self.durations: list[float] = []
         self.duration_ends: list[float] = []  # when each double support ended [s]
         self.slips: list[dict[str, float]] = []
+        self.edge_liftoffs: list[dict[str, float]] = []
         self.n_eval = 0
         self.step = 0
         n = math.floor(t_end / o.sample_time + 1e-9) + 1 if sample else 0
@@ -398,21 +420,6 @@ class _Walk:
 
     def fail(self, t: float, outcome: str, detail: str) -> None:
         self.rec.outcome, self.rec.failure_time, self.rec.detail = outcome, t, detail
-
-    def cut_off_sole(self) -> None:
-        """End the walk at its first sample with a contact off its sole, the trailing foot's
-        in double support included (:func:`~pedexo.simulation.sole.check_sole`), and keep
-        the domains, double-support durations and slips up to it."""
-        rec = self.rec
-        check_sole(rec, self.loop.model, trailing=np.array([d == _DS for d in self.domains]))
-        if len(rec.t) == len(self.domains):
-            return
-        t = cast(float, rec.failure_time)
-        self.domains = self.domains[: len(rec.t)]
-        kept = [k for k, end in enumerate(self.duration_ends) if end <= t]
-        self.durations = [self.durations[k] for k in kept]
-        self.duration_ends = [self.duration_ends[k] for k in kept]
-        self.slips = [slip for slip in self.slips if slip["time"] <= t]
 
     def segment(self, t: float, x: np.ndarray, domain: str):
         """Integrate the domain from (t, x) to its first event or the end: (t, x, event)."""
@@ -473,6 +480,11 @@ class _Walk:
                 name = "trailing_liftoff"
                 force = float(loop.solve(domain, x)["F_t"][1])
                 self.slips.append({"time": t, "normal_force": force})
+            if name in _CONTACT_EVENTS and loop.leaves_from_its_edge(x):
+                name = "trailing_liftoff"
+                self.edge_liftoffs.append(
+                    {"time": t, "normal_force": float(loop.solve(domain, x)["F_t"][1])}
+                )
             if name == "trailing_liftoff":
                 self.durations.append(t - (ds_start or 0.0))
                 self.duration_ends.append(t)
@@ -534,6 +546,7 @@ def _outputs(loop: TwoDomainLoop, walk: _Walk) -> tuple[RunRecord, dict[str, Any
         "trailing_force": Ft,
         "durations": walk.durations,
         "liftoff_slips": walk.slips,
+        "edge_liftoffs": walk.edge_liftoffs,
         "samples_in_double_support": int(in_ds.sum()),
         "min_trailing_normal_force": float(Ft[in_ds, 1].min()) if in_ds.any() else None,
         "max_vertical_force_bw": float(total.max() / loop.weight) if n else None,

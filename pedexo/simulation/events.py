@@ -49,8 +49,8 @@ OUTCOMES = {
     "free normal acceleration points up) for longer than contact_grace",
     "phase_not_increasing": "phase rate d(theta)/dt <= 0",
     "push_contact": "the ground cannot supply the push's reaction impulse at the stance foot",
-    "off_sole": "a rocker foot's contact point past its sole's toe or heel (the real foot would "
-    "pivot about it)",
+    "off_sole": "a rocker foot's contact point past its sole's toe or heel: results of pedexo "
+    "before its feet pivoted about their edges (pedexo.simulation.sole); no walk ends so now",
     "controller_error": "the controller raised an error (e.g. singular decoupling matrix)",
     "integration_error": "non-finite state or step size underflow",
 }

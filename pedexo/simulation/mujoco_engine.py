@@ -50,6 +50,7 @@ import numpy as np
 
 from ..conventions import LEGS, ROOT_JOINTS, leg_joints
 from ..dynamics import BipedModel
+from ..dynamics.rocker import sole_extent, sole_offset, sole_pitch_range
 from ..errors import InvalidInputError
 from ..fitting import actuator
 from ..gait import Gait
@@ -90,6 +91,34 @@ def _foot_radius(spec: Any, foot: str) -> tuple[float, bool]:
         if geom.type in _FOOT_GEOMS:
             return float(geom.size[0]), geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER
     raise InvalidInputError("urdf", foot, "a foot link with a contact sphere (a pedexo URDF)")
+
+
+SOLE_ARC_POINTS = 61
+"""Vertices along each side of a rocker's sole mesh in MuJoCo: the arc's chords then sag
+R (1 − cos(Δ/2)) ≈ 7 µm between vertices (Δ the sole's pitch range / 60; 0.24 m arc)."""
+
+
+def sole_arc_vertices(radius: float, sole: tuple[float, float], width: float) -> np.ndarray:
+    """(2 n, 3) vertices [m] in the foot frame (the arc's centre) of a rocker's sole: the arc of
+    radius R from the heel to the toe (``sole`` (x_heel, x_toe) along the foot,
+    :func:`~pedexo.dynamics.rocker.sole_extent`), on both sides (y = ±width/2). Their convex
+    hull, MuJoCo's collision shape of a mesh, is the arc and its chord: the foot rolls on the
+    arc and pivots about its heel or toe edge, as the rigid model's foot
+    (:func:`~pedexo.dynamics.rocker.sole_offset`)."""
+    heel, toe = sole_pitch_range(sole, radius)
+    a = np.linspace(heel, toe, SOLE_ARC_POINTS)
+    side = [
+        np.column_stack([radius * np.sin(a), np.full_like(a, y), -radius * np.cos(a)])
+        for y in (-0.5 * width, 0.5 * width)
+    ]
+    return np.vstack(side)
+
+
+def _add_sole_mesh(spec: Any, name: str, radius: float, sole, width: float) -> str:
+    mesh = spec.add_mesh()
+    mesh.name = name
+    mesh.uservert = sole_arc_vertices(radius, sole, width).ravel().tolist()
+    return name
 
 
 def _sub(element: ET.Element, tag: str) -> ET.Element:
@@ -207,12 +236,22 @@ def build_spec(urdf: str, contact: ContactParameters, *, armature: float = 0.0) 
     solimp = [float(v) for v in contact.solimp]
     friction = [float(contact.friction), 0.0, 0.0]
     radius, rocker = _foot_radius(spec, "left_foot")
+    sole = sole_extent(urdf) if rocker else None
     for leg in LEGS:
-        for geom in spec.body(f"{leg}_foot").geoms:
-            if geom.type in _FOOT_GEOMS:
-                geom.name = f"{leg}_foot_sphere"
-                geom.contype, geom.conaffinity, geom.condim = 1, 0, 3
-                geom.friction, geom.solref, geom.solimp = friction, solref, solimp
+        body = spec.body(f"{leg}_foot")
+        for geom in body.geoms:
+            if geom.type not in _FOOT_GEOMS:
+                continue
+            if sole is not None:  # the arc between heel and toe, not the URDF's whole circle
+                width = 2.0 * float(geom.size[1])
+                spec.delete(geom)
+                geom = body.add_geom(
+                    type=mujoco.mjtGeom.mjGEOM_MESH,
+                    meshname=_add_sole_mesh(spec, f"{leg}_sole_arc", radius, sole, width),
+                )
+            geom.name = f"{leg}_foot_sphere"
+            geom.contype, geom.conaffinity, geom.condim = 1, 0, 3
+            geom.friction, geom.solref, geom.solimp = friction, solref, solimp
     spec.worldbody.add_geom(
         name="ground",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
@@ -262,10 +301,11 @@ class MujocoWalker:
             leg: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_foot") for leg in LEGS
         }
         self.rocker_radius = (
-            float(m.geom_size[self.foot_geom["left"], 0])
-            if m.geom_type[self.foot_geom["left"]] == mujoco.mjtGeom.mjGEOM_CYLINDER
-            else 0.0
+            0.0
+            if m.geom_type[self.foot_geom["left"]] == mujoco.mjtGeom.mjGEOM_SPHERE
+            else float(model.foot_radius)
         )
+        self._sole_range = model.sole_pitch_range
         self._geom_leg = {g: leg for leg, g in self.foot_geom.items()}
         self._jac = np.zeros((3, m.nv))
 
@@ -287,12 +327,18 @@ class MujocoWalker:
         """(x, z) of the foot frame [m]."""
         return self.d.xpos[self.foot_body[leg]][[0, 2]]
 
+    def foot_offset(self, leg: str) -> tuple[float, float]:
+        """o(φ) (x, z) [m] of a foot (:func:`~pedexo.dynamics.rocker.sole_offset`): its frame
+        over its ground origin; (0, 0) for point feet."""
+        return sole_offset(self.foot_pitch(leg), self.rocker_radius, self._sole_range)[0]
+
     def hip_height(self, stance: str) -> float:
         """Height [m] of the hip joint centre above the ``stance`` foot's ground contact, as
         the rigid model's (:attr:`pedexo.dynamics.PinnedDynamics.hip_height`): above the
-        point foot, or above the lowest point of the rocker's arc (its centre less R)."""
+        point foot, or above the lowest point of the rocker's sole (its arc's, or the heel's
+        or toe's edge when it pivots)."""
         qi = self.order[stance][0]
-        foot_z = float(self.d.xpos[self.foot_body[stance], 2]) - self.rocker_radius
+        foot_z = float(self.d.xpos[self.foot_body[stance], 2]) - self.foot_offset(stance)[1]
         return float(self.d.qpos[qi[1]]) - foot_z
 
     def foot_pitch(self, leg: str) -> float:
@@ -303,13 +349,13 @@ class MujocoWalker:
     def step_length(self, stance: str, swing: str) -> float:
         """E_h at a touchdown [m]: the swing foot's origin ahead of the stance foot's, as in the
         rigid model (:meth:`pedexo.BipedModel.swing_foot`). A rocker foot's origin is the arc
-        point under the foot frame when the shank is upright, so it adds R (φ_st − φ_sw) to the
-        distance between the two contact points, and the step lengths add up to the walked
-        distance."""
+        point under the foot frame when the shank is upright, so it adds o_x(φ_st) − o_x(φ_sw)
+        (R (φ_st − φ_sw) on the soles) to the distance between the two foot frames, and the
+        step lengths add up to the walked distance."""
         gap = float(self.foot_position(swing)[0] - self.foot_position(stance)[0])
         if not self.rocker_radius:
             return gap
-        return gap + self.rocker_radius * (self.foot_pitch(stance) - self.foot_pitch(swing))
+        return gap + self.foot_offset(stance)[0] - self.foot_offset(swing)[0]
 
     def contacts(self) -> tuple[dict[str, np.ndarray], dict[str, bool]]:
         """(ground force on each foot in world axes (x, z) [N], which feet touch the ground):
@@ -341,10 +387,15 @@ class MujocoWalker:
         return self.contacts()[1]
 
     def foot_speed(self, leg: str) -> float:
-        """Horizontal speed of the foot frame [m/s]."""
+        """Horizontal speed [m/s] of the foot's material contact point: the point foot, or the
+        rocker's arc point at its bottom on the sole, its heel or toe edge beyond."""
         body = self.foot_body[leg]
         point = self.d.xpos[body].copy()
-        point[2] -= self.rocker_radius  # a rocker: the material point at the arc's bottom
+        if self.rocker_radius:
+            phi = self.foot_pitch(leg)
+            d = phi - min(max(phi, self._sole_range[0]), self._sole_range[1])
+            point[0] -= self.rocker_radius * math.sin(d)
+            point[2] -= self.rocker_radius * math.cos(d)
         mujoco.mj_jac(self.m, self.d, self._jac, None, point, body)
         return float(self._jac[0] @ self.d.qvel)
 

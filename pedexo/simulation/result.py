@@ -33,7 +33,6 @@ from ..gait import Gait
 from .events import OUTCOMES
 from .metrics import SimulationMetrics
 from .options import SimOptions
-from .sole import check_sole
 from .world import world_configurations
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "RunRecord", "Simulation", "build_simulation"]
@@ -406,10 +405,7 @@ def _metadata(contents: dict[str, np.ndarray], source: str) -> dict[str, Any]:
 def build_simulation(
     rec: RunRecord, model: BipedModel, gait: Gait, controller: Any, options: SimOptions
 ) -> Simulation:
-    """The :class:`Simulation` of a run's record, with the inputs that made it; a rocker's
-    contact that left the sole ends the walk there (:func:`~pedexo.simulation.sole.check_sole`:
-    ``rec`` is cut at that sample)."""
-    check_sole(rec, model)
+    """The :class:`Simulation` of a run's record, with the inputs that made it."""
     n = len(rec.t)
     x = np.array(rec.x).reshape(n, 10)
     first = LEGS.index(model.stance_leg)

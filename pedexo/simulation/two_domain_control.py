@@ -122,7 +122,10 @@ class TwoDomainController:
             float(friction),
         )
         self.max_correction = float(max_correction)
-        self.double = DoubleSupportModel(self.model)
+        # the domain as the gait was designed: arcs that go on past the soles when the optimizer
+        # held the contacts on them (pedexo.gait.parametric.design_pivots)
+        pivots = not gait.gait.options.get("sole_contact", True)
+        self.double = DoubleSupportModel(self.model, pivots=pivots)
         self.double_support = False
         self._path = _double_support_path(self.model, gait)
 

@@ -29,6 +29,19 @@ def states(n: int = 6, seed: int = 3):
         yield q, 2.0 * rng.standard_normal(5), 15.0 * rng.standard_normal(4)
 
 
+def pivot_states(seed: int = 5):
+    """States whose stance foot stands on its toe (two) or its heel (one): the stance shank's
+    pitch moved past the sole's range by the stance hip angle alone."""
+    biped, _, _ = rocker()
+    (heel, toe), k = biped.sole_pitch_range, biped.stance_pitch_gradient
+    rng = np.random.default_rng(seed)
+    j = int(np.argmax(np.abs(k[1:]))) + 1  # a coordinate that turns the stance shank
+    for target in (toe + 0.05, toe + 0.3, heel - 0.1):
+        q = np.array([0.05, -0.2, 0.1, 0.25, 0.05]) + 0.05 * rng.standard_normal(5)
+        q[j] += (target - float(k @ q)) / k[j]
+        yield q, 2.0 * rng.standard_normal(5), 15.0 * rng.standard_normal(4)
+
+
 def test_radius_and_offset_from_the_urdf():
     """The default arc: radius 0.18 H (roll-over shapes: children's 22 %, adults' 20 % (SD 7 %)
     of the height), its centre 0.1 foot lengths (Winter: 0.152 H) in front of the shank axis."""
@@ -55,12 +68,18 @@ def test_point_urdf_unchanged_by_the_new_arguments():
     assert pedexo.build_urdf(child) == pedexo.build_urdf(child, foot="point")
 
 
-def test_rolling_without_slipping():
-    """The material contact point is at rest and the arc's centre at height R; the hip
-    velocity J_φ q̇ is the derivative of the hip position q_e(q)."""
+def test_rolling_without_slipping_and_pivoting_at_the_sole_edges():
+    """The material contact point is at rest; the hip velocity J_φ q̇ is the derivative of the
+    hip position q_e(q). On the sole the arc's centre is at (R φ, R); past the toe or behind
+    the heel the foot stands on that edge, a fixed point of the foot at (R φ_edge, 0), the
+    point the rolling contact left (Pinocchio's placement of the foot frame, the edge point
+    from the URDF's sole, not the offset map)."""
+    import pinocchio as pin
+
     biped, _, _ = rocker()
-    R = biped.foot_radius
-    for q, dq, _ in states():
+    R, (heel, toe) = biped.foot_radius, biped.sole_pitch_range
+    seen = set()
+    for q, dq, _ in [*states(), *pivot_states()]:
         qe, dqe = biped.extended_state(q, dq)
         biped._prepare(q)
         J = biped.contact_point_jacobian(biped.stance_foot_frame, biped.stance_pitch_gradient)
@@ -68,21 +87,31 @@ def test_rolling_without_slipping():
         h = 1e-6
         fd = (biped.extended(q + h * dq) - biped.extended(q - h * dq)) / (2 * h)
         assert np.max(np.abs(fd - dqe)) < 1e-8
-        # the arc's centre C sits at (R φ, R) in the world, φ the stance shank's absolute
-        # pitch (Pinocchio's forward kinematics of the floating-base configuration q_e)
-        pin = pytest.importorskip("pinocchio")
         pin.framesForwardKinematics(biped.model, biped.data, biped._to_pin(qe))
-        centre = biped.data.oMf[biped.stance_foot_frame].translation
+        frame = biped.data.oMf[biped.stance_foot_frame]
         phi = float(biped.stance_pitch_gradient @ q)
-        assert centre[2] == pytest.approx(R, abs=1e-12)
-        assert centre[0] == pytest.approx(R * phi, abs=1e-12)
+        edge = min(max(phi, heel), toe)
+        x_along = R * np.sin(edge)  # on the sole, from the arc's centre
+        assert biped.sole[0] - 1e-12 <= x_along <= biped.sole[1] + 1e-12
+        point = frame.translation + frame.rotation @ np.array([x_along, 0, -R * np.cos(edge)])
+        assert point[[0, 2]] == pytest.approx([R * edge, 0.0], abs=1e-12)
+        # nothing of the sole below the ground: its lowest point is the contact
+        arc = np.linspace(heel, toe, 41)
+        sole = (
+            frame.translation[2]
+            + (frame.rotation @ np.array([R * np.sin(arc), np.zeros_like(arc), -R * np.cos(arc)]))[
+                2
+            ]
+        )
+        assert sole.min() > -1e-12
+        seen.add("toe" if phi > toe else "heel" if phi < heel else "sole")
         assert biped.extended(q)[0] == pytest.approx(biped.phase_variable(q))
-    assert R > 0
+    assert R > 0 and seen == {"toe", "heel", "sole"}
 
 
 def test_casadi_matches_pinocchio_with_rockers():
     biped, sym, _ = rocker()
-    for q, dq, u in states():
+    for q, dq, u in [*states(), *pivot_states()]:
         ddq = biped.forward_dynamics(q, dq, u)
         assert np.allclose(np.asarray(sym.forward_dynamics(q, dq, u)).ravel(), ddq, atol=1e-8)
         assert np.allclose(np.asarray(sym.extended(q)).ravel(), biped.extended(q), atol=1e-12)
@@ -104,7 +133,7 @@ def test_casadi_matches_pinocchio_with_rockers():
 def test_swing_foot_jacobian_by_finite_differences():
     biped, _, _ = rocker()
     h = 1e-6
-    for q, _, _ in states(3):
+    for q, _, _ in [*states(3), *pivot_states()]:
         fd = np.column_stack(
             [
                 (biped.swing_foot(q + h * e) - biped.swing_foot(q - h * e)) / (2 * h)
@@ -116,7 +145,7 @@ def test_swing_foot_jacobian_by_finite_differences():
 
 def test_rocker_impact_stops_the_landing_contact_point():
     biped, _, _ = rocker()
-    for q, dq, _ in states(3):
+    for q, dq, _ in [*states(3), *pivot_states()]:
         impact = biped.impact(q, dq)
         biped._prepare(q)
         J = biped.contact_point_jacobian(biped.swing_foot_frame, biped.swing_pitch_gradient)
@@ -125,7 +154,7 @@ def test_rocker_impact_stops_the_landing_contact_point():
 
 def test_fast_evaluator_matches_the_model():
     biped, _, dyn = rocker()
-    for q, dq, u in states():
+    for q, dq, u in [*states(), *pivot_states()]:
         theta, theta_dot = dyn.set_state(q, dq)
         assert theta == pytest.approx(biped.phase_variable(q), abs=1e-12)
         assert theta_dot == pytest.approx(biped.hip(q, dq)[1][0], abs=1e-12)
@@ -151,30 +180,51 @@ def test_point_feet_unchanged():
     assert foot[1] > 0.6
 
 
-def test_mujoco_cylinder_is_the_arc():
-    """In MuJoCo the rocker is a cylinder (axis y) centred on the foot frame, its lowest point
-    on the ground plane when the model puts the stance foot on the ground."""
+def test_mujoco_sole_is_the_arc_from_heel_to_toe():
+    """In MuJoCo the rocker is a convex mesh (the URDF's arc from the sole's heel to its toe,
+    its chord on top) on the foot frame: at every state the model puts on its stance foot,
+    rolling or standing on an edge, MuJoCo's lowest sole point touches the ground plane and
+    its material contact point is at rest; the hip heights agree."""
     mujoco_engine = pytest.importorskip("pedexo.simulation.mujoco_engine")
     import mujoco
 
-    biped, _, _ = rocker()
+    biped, _, dyn = rocker()
     walker = mujoco_engine.MujocoWalker(biped, mujoco_engine.ContactParameters())
     g = walker.foot_geom["left"]
-    assert walker.m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER
+    assert walker.m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
     assert walker.rocker_radius == pytest.approx(biped.foot_radius)
-    for q, dq, _ in states(3):
+    mesh = walker.m.geom_dataid[g]
+    start, count = walker.m.mesh_vertadr[mesh], walker.m.mesh_vertnum[mesh]
+    local = walker.m.mesh_vert[start : start + count]  # in the mesh's frame
+    heel, toe = biped.sole
+    # between two vertices the polygon's chord sags below the arc by R (1 − cos(Δ/2))
+    step = np.diff(biped.sole_pitch_range)[0] / (mujoco_engine.SOLE_ARC_POINTS - 1)
+    sag = biped.foot_radius * (1 - np.cos(step / 2))
+    assert sag < 1e-5
+    for q, dq, _ in [*states(3), *pivot_states()]:
         walker.set_pinned_state(q, dq, "left")
-        axis = walker.d.geom_xmat[g].reshape(3, 3)[:, 2]
-        assert abs(abs(axis[1]) - 1.0) < 1e-12
-        assert walker.d.geom_xpos[g][2] == pytest.approx(biped.foot_radius, abs=1e-12)
+        rot = walker.d.geom_xmat[g].reshape(3, 3)
+        world = walker.d.geom_xpos[g] + local @ rot.T
+        assert -5e-8 < world[:, 2].min() < sag + 5e-8  # MuJoCo keeps vertices in float32
         assert walker.foot_speed("left") == pytest.approx(0.0, abs=1e-12)
+        dyn.set_state(q, dq)
+        assert walker.hip_height("left") == pytest.approx(dyn.hip_height, abs=1e-12)
+    # the vertices lie on the arc (radius R about the foot frame), heel to toe
+    body = walker.foot_body["left"]
+    walker.set_pinned_state(*next(states(1))[:2], "left")
+    frame = walker.d.xpos[body], walker.d.xmat[body].reshape(3, 3)
+    rot = walker.d.geom_xmat[g].reshape(3, 3)
+    in_foot = (walker.d.geom_xpos[g] + local @ rot.T - frame[0]) @ frame[1]
+    assert np.hypot(in_foot[:, 0], in_foot[:, 2]) == pytest.approx(biped.foot_radius, abs=5e-8)
+    assert in_foot[:, 0].min() == pytest.approx(heel, abs=5e-8)
+    assert in_foot[:, 0].max() == pytest.approx(toe, abs=5e-8)
 
 
 def test_kkt_impact_matches_pinocchio_impulse_dynamics_for_point_feet():
     """With R = 0 the rocker's KKT impact is the point foot's: Pinocchio's impulseDynamics."""
     child = pedexo.Child.from_age(8)
     biped = BipedModel.from_child(child, pedexo.fit_exoskeleton(child))
-    for q, dq, _ in states(3):
+    for q, dq, _ in [*states(3), *pivot_states()]:
         impact = biped.impact(q, dq)
         Jphi = biped._prepare(q)
         J = biped.contact_point_jacobian(biped.swing_foot_frame, biped.swing_pitch_gradient)

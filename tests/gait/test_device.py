@@ -45,10 +45,11 @@ def test_the_moment_bound_moves_the_optimum_within_the_target():
     """On the earlier rocker (0.3 leg lengths, the arc under the shank axis, no mass scaling)
     the 11-year-old's optimum loads the stance hip to about 1.85× its normative peak; with
     ``max_moment_ratio`` 1.45 every joint is within the 1.5× target (Schwartz's moments scaled
-    to the child's mass, computed from the gait), at a lower objective: the bound leads IPOPT
-    to a better local optimum, it does not cost tracking. (That rocker predates the sole: its
-    arc under the shank axis touches down behind the heel, and with the contact held on the
-    sole IPOPT does not converge at offset 0, docs/rocker_geometry.txt; sole_contact off.)"""
+    to the child's mass, computed from the gait), at almost the same objective: the bound
+    costs less than 1 % of it. (That rocker predates the sole: its arc under the shank axis
+    touches down behind the heel, and with the contact held on the sole IPOPT does not
+    converge at offset 0, docs/rocker_geometry.txt; sole_contact off, so the foot lands on its
+    heel's edge and pivots about it until the arc takes over.)"""
     child = pedexo.Child.from_age(11)
     fit = pedexo.fit_exoskeleton(child)
     model = pedexo.BipedModel.from_child(
@@ -72,7 +73,7 @@ def test_the_moment_bound_moves_the_optimum_within_the_target():
     bounded = gaits[1.45]
     bound = GaitOptions.device().joint_torque_bounds(child.mass)
     assert np.all(np.max(np.abs(bounded.u), axis=0) <= bound * (1 + 1e-6))
-    assert bounded.stats["objective"] < gaits[None].stats["objective"]
+    assert bounded.stats["objective"] < 1.01 * gaits[None].stats["objective"]
     assert bounded.contact_valid()
 
 

@@ -47,18 +47,24 @@ def test_on_the_gait_the_law_gives_the_optimized_torques():
 
 def test_rigid_walk_keeps_the_optimized_step_where_the_phase_law_slips():
     """FeedforwardPD's four PD outputs on double support's three degrees of freedom squeeze the
-    feet: the trailing foot slips as it unloads, at the first lift-off. The two-domain law walks
+    feet: the trailing foot slips as it unloads, within a few steps. The two-domain law walks
     on: every contact valid (the walk completes), the periods within 0.1 % of the optimizer's
     and each double support within 1 ms of its T_d, both feet inside the design cone (the load
-    split puts one on its edge)."""
+    split puts one on its edge). The optimizer's trailing rocker rolls onto its toe as it
+    unloads; there the rigid foot would pivot, which would need the ground to pull it, so it
+    leaves from its toe, a few per cent of body weight before the design's zero."""
     model, gait, new, plain = walks()
-    assert plain.outcome == "stance_slip" and len(plain.step_periods) == 0
-    assert "trailing foot slips in double support" in plain.failure_detail
+    assert plain.outcome == "stance_slip" and len(plain.step_periods) < 5
+    assert "foot slips in double support" in plain.failure_detail
     assert new.outcome == "completed", new.failure_detail
     assert len(new.step_periods) >= 5
     assert np.allclose(new.step_periods, gait.step_period, rtol=1e-3)
-    assert np.allclose(new.stats["double_support"]["durations"], gait.T_ds, atol=1e-3)
+    summary = new.stats["double_support"]
+    assert np.allclose(summary["durations"], gait.T_ds, atol=1e-3)
     weight = model.total_mass * model.g
+    edges = summary["edge_liftoffs"]
+    assert len(edges) == len(summary["durations"])
+    assert all(0 < e["normal_force"] < 0.1 * weight for e in edges)
     in_ds = new.trailing_force[:, 1] > 0.01 * weight
     for force in (new.stance_force[in_ds], new.trailing_force[in_ds]):
         assert np.max(np.abs(force[:, 0]) / force[:, 1]) <= gait.options["design_friction"] + 1e-9
