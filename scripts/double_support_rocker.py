@@ -14,7 +14,11 @@ The output is ``docs/double_support_results.txt``.
 With ``stability=1`` it adds the return map's eigenvalues
 (:func:`pedexo.simulation.double_support_stability.double_support_stability`, finite
 differences: minutes).
-Run: ``.venv/bin/python scripts/double_support_rocker.py [ages=8] [duration=5] [stability=0]``.
+The contacts roll on the arcs of their soles (``sole_contact``: the trailing foot rolls onto its
+toe and leaves from it); with ``pivot=1`` the optimizer may let them pivot about a heel or toe
+(device mode's default for the single-domain step: the trailing heel rises in double support).
+Run: ``.venv/bin/python scripts/double_support_rocker.py [ages=8] [duration=5] [stability=0]
+[pivot=0]``.
 """
 
 from __future__ import annotations
@@ -32,14 +36,15 @@ from pedexo.simulation.double_support_stability import double_support_stability
 from pedexo.simulation.two_domain_control import TwoDomainController
 
 
-def main(ages: list[float], duration: float, stability: bool) -> None:
+def main(ages: list[float], duration: float, stability: bool, pivot: bool = False) -> None:
     for age in ages:
         child = pedexo.Child.from_age(age)
         fit = pedexo.fit_exoskeleton(child)
         model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
         weight = model.total_mass * model.g
         started = time.perf_counter()
-        options = DoubleSupportOptions(gait=pedexo.GaitOptions.device())
+        device = pedexo.GaitOptions.device(sole_contact=not pivot)
+        options = DoubleSupportOptions(gait=device)
         g = optimize_multidomain_gait(model, child, fit=fit, options=options)
         solve = time.perf_counter() - started
         ratios = g.gait.peak_torques() / (np.asarray(normative_peaks("Free")) * child.mass)
@@ -126,4 +131,5 @@ if __name__ == "__main__":
         [float(a) for a in args.get("ages", "8").split(",")],
         float(args.get("duration", "5")),
         args.get("stability", "0") == "1",
+        args.get("pivot", "0") == "1",
     )

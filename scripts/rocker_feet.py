@@ -27,8 +27,12 @@ With ``basins=1``, also the device mode solved cold and warm-started from the ne
 younger age's cold solution (one :class:`~pedexo.gait.problem.GaitProblem`, the same build):
 objective, peak moment / normative peak, angle RMS and iterations of both.
 
+``speed`` (default Free): the Schwartz speed group of every gait (its Table 5 bounds, reference
+curves and normative peaks). Where a rocker stands on its heel's or toe's edge rather than on
+its arc (:func:`pedexo.simulation.sole.sole_contact_mode`) is printed per gait and for MuJoCo.
+
 Run: ``.venv/bin/python scripts/rocker_feet.py [ages=6,8,11] [configs=point,rocker,...]
-[mujoco=12] [basins=1]``.
+[speed=Free] [mujoco=12] [basins=1]``.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ import numpy as np
 
 import pedexo
 from pedexo.gait.budget import MotorBudget, assistance_share, normative_peaks
+from pedexo.simulation.sole import HEEL, TOE, sole_contact_mode
 
 CONFIGS = {
     "point": ("point", {}),
@@ -57,22 +62,30 @@ def fmt(values, spec=".1f") -> str:
     return "/".join(format(float(v), spec) for v in values)
 
 
-def measure(age: float, config: str, mujoco_time: float) -> dict:
+def edges(model: pedexo.BipedModel, q: np.ndarray) -> str:
+    """How many samples of the stance foot stand on its heel's and its toe's edge."""
+    mode = sole_contact_mode(model, q)
+    return f"heel edge {int(np.sum(mode == HEEL))}, toe edge {int(np.sum(mode == TOE))} of {len(q)}"
+
+
+def measure(age: float, config: str, mujoco_time: float, speed: str = "Free") -> dict:
     foot, options = CONFIGS[config]
     child = pedexo.Child.from_age(age)
     fit = pedexo.fit_exoskeleton(child)
     model = pedexo.BipedModel.from_child(child, fit, foot=foot)
     weight = model.total_mass * model.g
     started = time.perf_counter()
-    gait = pedexo.optimize_gait(model, child, fit=fit, **options)
+    gait = pedexo.optimize_gait(model, child, speed, fit=fit, **options)
     wall = time.perf_counter() - started
-    normative = normative_peaks() * child.mass
+    normative = normative_peaks(speed) * child.mass
     peak, rms = gait.peak_torques(), gait.rms_torques()
     margins = gait.contact_margins()
     b = gait.bounds
     out = {
         "age": age,
         "config": config,
+        "speed": speed,
+        "edges": edges(model, gait.q),
         "R": model.foot_radius,
         "opt_time": wall,
         "build_solve": gait.stats["build_time"] + gait.stats["solve_time"],
@@ -113,14 +126,16 @@ def measure(age: float, config: str, mujoco_time: float) -> dict:
             mj_L=float(np.mean(lengths[-10:])) if lengths else float("nan"),
             mj_peak_fz=float(fz.max()),
             mj_peak_fz_quiet=float(fz[quiet].max()) if quiet.any() else float("nan"),
+            mj_edges=edges(model, mj.q),
         )
     return out
 
 
 def report(r: dict) -> None:
     print(
-        f"age {r['age']:g} {r['config']:<13} R {r['R']:.3f} m: optimization {r['opt_time']:.2f} s "
-        f"(build+solve {r['build_solve']:.2f} s), open loop {r['open_loop_deg']:.1e} deg"
+        f"age {r['age']:g} {r['config']:<13} {r['speed']} R {r['R']:.3f} m: optimization "
+        f"{r['opt_time']:.2f} s (build+solve {r['build_solve']:.2f} s), open loop "
+        f"{r['open_loop_deg']:.1e} deg; stance samples on the {r['edges']}"
     )
     print(
         f"  peak torque {fmt(r['peak'])} N m (normative {fmt(r['normative'])}; ratio "
@@ -146,7 +161,8 @@ def report(r: dict) -> None:
             f"  MuJoCo: {r['mj_outcome']}, {r['mj_steps']} steps, T {r['mj_T']:.4f} s "
             f"({100 * (r['mj_T'] / r['T'][0] - 1):+.2f} %), L {r['mj_L']:.4f} m "
             f"({100 * (r['mj_L'] / r['L'][0] - 1):+.2f} %), peak vertical stance force "
-            f"{r['mj_peak_fz']:.2f} BW, outside landings {r['mj_peak_fz_quiet']:.2f} BW"
+            f"{r['mj_peak_fz']:.2f} BW, outside landings {r['mj_peak_fz_quiet']:.2f} BW; "
+            f"samples on the {r['mj_edges']}"
         )
     print(f"  active: {r['active']}", flush=True)
 
@@ -156,10 +172,11 @@ def main(argv: list[str]) -> int:
     ages = [float(a) for a in args.get("ages", "6,8,11").split(",")]
     configs = [c for c in args.get("configs", ",".join(CONFIGS)).split(",") if c]
     mujoco_time = float(args.get("mujoco", "12"))
+    speed = args.get("speed", "Free")
     for age in ages:
         for config in configs:
             try:
-                report(measure(age, config, mujoco_time))
+                report(measure(age, config, mujoco_time, speed))
             except pedexo.PedexoError as error:
                 print(f"age {age:g} {config}: FAILED {error}", flush=True)
     if args.get("basins") == "1":

@@ -71,7 +71,9 @@ def device_gait(age: float = 8):
 def two_domain_gait(age: float = 8):
     """The two-domain gait (double support after the heel strike) of rocker feet under the
     device-mode options, with its model (built once per session): the default arc, both
-    contacts held on their soles, as ``docs/double_support_results.txt`` studies it."""
+    contacts held on the arcs of their soles (``sole_contact``: the trailing foot rolls onto
+    its toe and leaves from it, no heel rise), as ``docs/double_support_results.txt`` studies
+    it."""
     from pedexo.dynamics.biped import BipedModel
     from pedexo.gait import GaitOptions
     from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
@@ -79,7 +81,7 @@ def two_domain_gait(age: float = 8):
     child = pedexo.Child.from_age(age)
     fit = pedexo.fit_exoskeleton(child)
     model = BipedModel.from_child(child, fit, foot="rocker")
-    options = DoubleSupportOptions(gait=GaitOptions.device())
+    options = DoubleSupportOptions(gait=GaitOptions.device(sole_contact=True))
     return model, optimize_multidomain_gait(model, child, fit=fit, options=options)
 
 

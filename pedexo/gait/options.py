@@ -115,10 +115,11 @@ class GaitOptions:
         min_normal_force: lower bound of the stance-foot normal force [N].
         min_phase_rate: lower bound of dθ/dt [m/s] (θ strictly increasing).
         min_liftoff_velocity: trailing-foot vertical velocity after impact ≥ this [m/s].
-        sole_contact: rocker feet only: the contact point stays on the sole, heel to toe, at
-            every collocation point (the stance shank's pitch within
-            :attr:`~pedexo.BipedModel.sole_pitch_range`); past the toe a real foot would pivot
-            about it. No effect on point feet.
+        sole_contact: rocker feet only: the contact rolls on the arc of the sole, heel to toe,
+            at every collocation point (the stance shank's pitch within
+            :attr:`~pedexo.BipedModel.sole_pitch_range`); off, the foot may also stand on its
+            heel's or toe's edge and pivot about it (heel strike, heel rise), as it does in
+            every engine (:func:`~pedexo.dynamics.rocker.sole_offset`). No effect on point feet.
         torso_pitch: bounds of the torso pitch [rad].
         max_velocity: bound of every joint rate [rad/s].
         linear_controls: Hermite–Simpson only: midpoint torque = mean of its knots (removes
@@ -340,6 +341,7 @@ class GaitOptions:
         tracks the reference as closely as the 8-year-old). Ages 6 to 11 on the default rocker
         feet: ``docs/device_mode_results.txt`` (``scripts/rocker_feet.py configs=device``)."""
         device = {
+            "sole_contact": False,
             "torque_weights": normative_torque_weights(),
             "max_normal_force_fraction": 1.2,
             "min_liftoff_margin": 2.0,

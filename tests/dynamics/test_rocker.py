@@ -231,3 +231,25 @@ def test_kkt_impact_matches_pinocchio_impulse_dynamics_for_point_feet():
         dqe_plus, impulse = inelastic_impact(biped._mass_matrix_pin(), J, Jphi @ dq)
         assert np.allclose(dqe_plus, impact.dq_extended, atol=1e-9)
         assert np.allclose(impulse, impact.impulse, atol=1e-9)
+
+
+def test_passive_roll_onto_the_toe_conserves_energy():
+    """Without torques the pinned biped conserves its mechanical energy (Pinocchio's kinetic
+    and potential energy of the extended state) while its stance rocker rolls onto its toe and
+    pivots about it: the contact point's velocity is continuous at the edge (no impact), and
+    the pivot's contact acceleration (o'' φ̇², the drift that jumps there) is the one that
+    keeps the edge point still."""
+    from scipy.integrate import solve_ivp
+
+    biped, _, dyn = rocker()
+    k, toe = biped.stance_pitch_gradient, biped.sole_pitch_range[1]
+    q = np.array([0.05, -0.2, 0.1, 0.25, 0.05])
+    q[1] += (toe - 0.02 - float(k @ q)) / k[1]  # 0.02 rad before the toe
+    dq = np.array([0.0, 1.5, 0.0, -1.0, 0.5])  # the stance shank pitching forward
+    rhs = dyn.make_rhs(lambda x, theta, rate: np.zeros(4))
+    sol = solve_ivp(rhs, (0.0, 0.06), np.r_[q, dq], method="DOP853", rtol=1e-12, atol=1e-12)
+    assert sol.success
+    pitch = sol.y[:5].T @ k
+    assert pitch[0] < toe < pitch[-1]  # it rolled onto the toe and pivots about it
+    energy = [biped.energy(x[:5], x[5:]) for x in sol.y.T]
+    assert np.ptp(energy) < 1e-7 * abs(energy[0]) + 1e-9

@@ -9,7 +9,9 @@ import pytest
 
 import pedexo
 from pedexo.gait import GaitOptions, normative_torque_weights
+from pedexo.gait.budget import normative_peaks
 from pedexo.simulation import simulate
+from pedexo.simulation.sole import HEEL, sole_contact_mode
 
 from ..conftest import device_gait
 
@@ -133,14 +135,20 @@ def test_within_every_limit_of_the_actuator_the_8_year_old_still_walks():
     assert walk.completed and len(walk.step_periods) >= 20, walk.failure_detail
 
 
-def test_a_fast_step_fails_in_device_mode_at_the_sole():
-    """README: at Fast speed no device-mode gait of the 8-year-old stays on the sole (a faster
-    step needs the heel rise of an ankle); the failure names the bounds it ran into."""
+def test_a_fast_step_needs_the_heel_edge():
+    """README: at Fast speed the 8-year-old's device-mode step lands on its heel's edge and
+    pivots about it (a child's heel rocker); it is contact-valid with every moment within
+    1.5 times the normative peak at that speed. Holding the contact on the arc
+    (``sole_contact``) no such step exists: the failure names the sole's bound."""
     child = pedexo.Child.from_age(8)
     fit = pedexo.fit_exoskeleton(child)
     model = pedexo.BipedModel.from_child(child, fit, foot="rocker")
+    gait = pedexo.optimize_gait(model, child, "Fast", fit=fit, options=GaitOptions.device())
+    assert gait.contact_valid()
+    assert np.any(sole_contact_mode(model, gait.q) == HEEL)
+    ratios = gait.peak_torques() / (normative_peaks("Fast") * child.mass)
+    assert np.all(ratios <= 1.45 * (1 + 1e-6))
+    held = GaitOptions.device(sole_contact=True, max_iter=150)
     with pytest.raises(pedexo.SolverError, match="Maximum_Iterations_Exceeded") as failed:
-        pedexo.optimize_gait(
-            model, child, "Fast", fit=fit, options=GaitOptions.device(max_iter=150)
-        )
+        pedexo.optimize_gait(model, child, "Fast", fit=fit, options=held)
     assert "on or past their bounds there: sole_contact (upper)" in str(failed.value)
