@@ -379,7 +379,8 @@ class ParametricTranscription:
         reference: ReferenceGait,
         table5: dict[str, tuple[float, float]],
         torque_scale: float = 1.0,
-        pivots: bool = False,
+        *,
+        pivots: bool,
     ) -> np.ndarray:
         """The NLP's parameter vector for ``model`` (its physics through ``sym``, the rocker
         pivoting at its sole's edges with ``pivots``, :func:`design_pivots`), the reference

@@ -12,7 +12,10 @@ joint's range, damping, dry friction and the force clamp that the importer makes
 effort=…>`` removed (the controller alone decides the torques; the actuator's friction and
 reflected inertia enter when :class:`~pedexo.simulation.SimOptions` asks for them, as in the
 rigid simulation); the URDF's foot contact spheres the only colliding geometry, ``condim=3``,
-elliptic friction cone, μ the ground's; a ground plane one sphere radius below z = 0.
+elliptic friction cone, μ the ground's; a ground plane one sphere radius below z = 0. A rocker
+foot's URDF collision cylinder becomes its sole, a convex mesh of the arc from the heel to the
+toe of the URDF's sole box (:func:`sole_arc_vertices`), so that the foot pivots about its heel
+or toe beyond them as the rigid model's does; the ground plane is then at z = 0.
 
 Contact (:class:`ContactParameters`): MuJoCo makes the penetration a critically damped response
 with time constant τ (``solref``). τ = 3 ms by default: with the landing foot's effective mass
@@ -93,9 +96,13 @@ def _foot_radius(spec: Any, foot: str) -> tuple[float, bool]:
     raise InvalidInputError("urdf", foot, "a foot link with a contact sphere (a pedexo URDF)")
 
 
-SOLE_ARC_POINTS = 61
+SOLE_ARC_POINTS = 481
 """Vertices along each side of a rocker's sole mesh in MuJoCo: the arc's chords then sag
-R (1 − cos(Δ/2)) ≈ 7 µm between vertices (Δ the sole's pitch range / 60; 0.24 m arc)."""
+R (1 − cos(Δ/2)) ≈ 0.1 µm between vertices (Δ the sole's pitch range / 480; 0.24 m arc). The
+contact steps from vertex to vertex as the foot rolls, each step a small landing on MuJoCo's
+stiff contact: with 61 vertices (7 µm) the 8-year-old's device walk was 4.2 % slower than the
+rigid one and its stance force reached 1.89 body weights outside the landings; with 241,
+3.0 % and 1.38; with 481, 2.7 % and 1.30 (the whole cylinder: 3.5 % and 1.33)."""
 
 
 def sole_arc_vertices(radius: float, sole: tuple[float, float], width: float) -> np.ndarray:

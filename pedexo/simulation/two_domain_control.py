@@ -50,7 +50,9 @@ from scipy.interpolate import CubicSpline
 from ..dynamics import BipedModel
 from ..dynamics.double_support import DoubleSupportModel
 from ..errors import InvalidInputError, OutOfRangeError
+from ..gait import GaitOptions
 from ..gait.double_support import MultiDomainGait
+from ..gait.parametric import design_pivots
 from .controllers import FeedforwardPD
 
 __all__ = ["TwoDomainController"]
@@ -124,8 +126,8 @@ class TwoDomainController:
         self.max_correction = float(max_correction)
         # the domain as the gait was designed: arcs that go on past the soles when the optimizer
         # held the contacts on them (pedexo.gait.parametric.design_pivots)
-        pivots = not gait.gait.options.get("sole_contact", True)
-        self.double = DoubleSupportModel(self.model, pivots=pivots)
+        design = GaitOptions.from_dict(gait.gait.options)
+        self.double = DoubleSupportModel(self.model, pivots=design_pivots(design))
         self.double_support = False
         self._path = _double_support_path(self.model, gait)
 
