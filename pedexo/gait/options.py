@@ -331,9 +331,10 @@ class GaitOptions:
         """The options of device mode, the default mode (the feet issue; use with rocker feet,
         ``BipedModel.from_child(child, foot="rocker")``): the torque term weighted by the
         normative peak moments (:func:`~pedexo.gait.budget.normative_torque_weights`), the
-        stance normal force at most 1.2 m g (m the model's mass, child and exoskeleton), and a
-        no-lift-off margin of 2 m/s² (at 1 m/s² the stance rocker of a 6-year-old lifts off
-        in MuJoCo just before the touchdown; a larger margin costs stance-hip torque), each
+        stance normal force at most 1.2 m g (m the model's mass, child and exoskeleton), the
+        foot free to stand on its heel's or toe's edge (``sole_contact`` off), a no-lift-off
+        margin of 2 m/s² (at 1 m/s² the stance rocker of a 6-year-old lifts off in MuJoCo just
+        before the touchdown; a larger margin costs stance-hip torque), each
         joint's torque at most 1.45 times the child's normative peak moment
         (``max_moment_ratio``; the feet issue's target is 1.5, and the closed loop's feedback
         adds a little), and the torque term scaled to the child's mass

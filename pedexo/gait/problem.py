@@ -336,7 +336,10 @@ class GaitProblem:
 
         Returns:
             The :class:`~pedexo.Gait`, verified by open-loop integration of its torques.
-            ``stats`` adds ``problem_reused`` (no build in this call) and ``warm_start``.
+            ``stats`` adds ``problem_reused`` (no build in this call) and ``warm_start``, and
+            with pivoting rockers (:func:`~pedexo.gait.parametric.design_pivots`)
+            ``arc_iterations``, the iterations of the endless arc's gait it started from
+            (``iterations`` counts them too; ``None`` without pivots).
 
         Raises:
             SolverError: IPOPT did not converge to a feasible point (status and the largest
@@ -352,14 +355,16 @@ class GaitProblem:
         tr = built.transcription
         torque_bounds = opts.joint_torque_bounds(child.mass, speed)
         bounds = tr.bounds(model, table5, opts, torque_bounds)
-        p = tr.parameters(
-            built.sym,
-            model,
-            reference,
-            table5,
-            opts.torque_scale(child.mass),
-            pivots=design_pivots(opts),
-        )
+        pivots = design_pivots(opts) and bool(model.foot_radius)
+
+        def parameters(pivot: bool) -> np.ndarray:
+            scale = opts.torque_scale(child.mass)
+            return tr.parameters(built.sym, model, reference, table5, scale, pivots=pivot)
+
+        # With pivots the rocker's dynamics jump at the sole's edges; the endless arc's are
+        # smooth. So the arc's gait first: where it stays on the soles it is the pivots' gait
+        # too (the two models agree there), else the pivots' gait is solved from the start.
+        p = parameters(False)
         solve_started = time.perf_counter()
         warm = initial is not None
         if initial is not None:
@@ -375,6 +380,20 @@ class GaitProblem:
         else:
             x0 = tr.initial_guess(reference, table5, bounds)
             sol, stats = _solve(built, False, x0, p, bounds, progress)
+        arc_iterations = None
+        if pivots:
+            arc_iterations = int(stats.get("iter_count", 0))
+            p = parameters(True)
+            arc = _converged(stats, sol, bounds, tr.names)
+            if not (arc and on_the_soles(model, tr.unpack(sol["x"])[1])):
+                starts = [np.asarray(sol["x"]).ravel()] if arc else []
+                spent = arc_iterations
+                for start in [*starts, x0]:
+                    sol, stats = _solve(built, False, start, p, bounds, progress)
+                    spent += int(stats.get("iter_count", 0))
+                    if _converged(stats, sol, bounds, tr.names):
+                        break
+                stats["iter_count"] = spent
         iterations = int(stats.get("iter_count", 0))
         resolves = 0
         if len(passes) > 1 and stats.get("success", False):
@@ -431,6 +450,7 @@ class GaitProblem:
             "success": True,
             "iterations": iterations,
             "liftoff_resolves": resolves,
+            "arc_iterations": arc_iterations,
             "objective": float(sol["f"]),
             "max_constraint_violation": float(max_violation),
             "build_time": build_time,
@@ -507,6 +527,16 @@ def _solve(
         )
         built.after_solve()
         return result
+
+
+def on_the_soles(model: BipedModel, Z: np.ndarray) -> bool:
+    """Whether a rocker gait's points (P, ≥ 5; q first) roll on the soles' arcs: every stance
+    pitch and the landing foot's last pitch within :attr:`~pedexo.BipedModel.sole_pitch_range`,
+    where the endless arc and the pivoting foot are the same model."""
+    heel, toe = model.sole_pitch_range
+    stance = np.asarray(Z, dtype=float)[:, :5] @ model.stance_pitch_gradient
+    landing = float(np.asarray(Z, dtype=float)[-1, :5] @ model.swing_pitch_gradient)
+    return bool(np.all((stance >= heel) & (stance <= toe)) and heel <= landing <= toe)
 
 
 def _converged(stats: dict, sol: dict, bounds: Bounds, names: list[str]) -> bool:

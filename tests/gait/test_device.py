@@ -146,6 +146,8 @@ def test_a_fast_step_needs_the_heel_edge():
     gait = pedexo.optimize_gait(model, child, "Fast", fit=fit, options=GaitOptions.device())
     assert gait.contact_valid()
     assert np.any(sole_contact_mode(model, gait.q) == HEEL)
+    # the endless arc's gait, solved first, left the sole: the pivots' gait was solved after
+    assert 0 < gait.stats["arc_iterations"] < gait.stats["iterations"]
     ratios = gait.peak_torques() / (normative_peaks("Fast") * child.mass)
     assert np.all(ratios <= 1.45 * (1 + 1e-6))
     held = GaitOptions.device(sole_contact=True, max_iter=150)

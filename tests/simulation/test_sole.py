@@ -79,6 +79,17 @@ def test_the_sole_rows_hold_the_contact_on_the_arc():
     assert not np.any(fast == TOE)
 
 
+def test_on_the_arc_the_pivoting_and_the_held_gaits_are_one():
+    """At free speed the device gait never reaches a sole's edge: with the foot free to pivot
+    (device mode) the optimizer's endless-arc gait is the answer as it is (no second solve),
+    and it is the gait with the contact held on the arc, to the solver's tolerance."""
+    free, held = device_gait("Free", False), device_gait("Free", True)
+    assert free.stats["arc_iterations"] == free.stats["iterations"]
+    assert held.stats["arc_iterations"] is None
+    assert free.step_period == pytest.approx(held.step_period, rel=1e-6)
+    assert np.max(np.abs(free.u - held.u)) < 1e-3
+
+
 @pytest.mark.parametrize("engine", ["pedexo", "mujoco"])
 def test_a_walk_on_the_heel_edge_in_both_engines(engine):
     """The fast step walks in the rigid model and in MuJoCo (its sole a mesh of the arc, heel
