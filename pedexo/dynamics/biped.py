@@ -18,7 +18,6 @@ variation, impulse dynamics) on the model built from the URDF.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -36,6 +35,7 @@ from ..conventions import (
 )
 from ..errors import InvalidInputError
 from ..fitting import Child, FrameFit, build_urdf
+from .impact import Impact
 from .rocker import (
     contact_point_jacobian,
     foot_radius,
@@ -47,39 +47,10 @@ from .rocker import (
 from .rooted import StanceRootedModel
 from .sagittal import sagittal_model
 
-__all__ = ["BipedModel", "Impact"]
+__all__ = ["BipedModel", "Impact"]  # Impact: pedexo.dynamics.impact
 
 
 _XZ = slice(0, 3, 2)  # rows x and z of a 6-row Jacobian, components x and z of a 3-vector
-
-
-@dataclass(frozen=True)
-class Impact:
-    """Result of the impact map (12) with the leg relabelling Δ_q.
-
-    Attributes:
-        q, dq: post-impact pinned state, relabelled (the former swing leg is the stance leg).
-        impulse: ground impulse on the landing foot (F^T, F^N) [N·s], world x and z.
-        dq_extended: post-impact extended velocities before relabelling (7,).
-        trailing_foot_velocity: velocity of the former stance foot just after impact (2,) [m/s].
-        normal_ok: F^N > 0.
-        friction_ok: |F^T| <= μ F^N.
-        liftoff_ok: the trailing foot leaves the ground (its vertical velocity > 0).
-    """
-
-    q: np.ndarray
-    dq: np.ndarray
-    impulse: np.ndarray
-    dq_extended: np.ndarray
-    trailing_foot_velocity: np.ndarray
-    normal_ok: bool
-    friction_ok: bool
-    liftoff_ok: bool
-
-    @property
-    def valid(self) -> bool:
-        """All three impact conditions hold."""
-        return self.normal_ok and self.friction_ok and self.liftoff_ok
 
 
 class BipedModel:
