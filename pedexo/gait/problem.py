@@ -361,9 +361,7 @@ class GaitProblem:
             scale = opts.torque_scale(child.mass)
             return tr.parameters(built.sym, model, reference, table5, scale, pivots=pivot)
 
-        # With pivots the rocker's dynamics jump at the sole's edges; the endless arc's are
-        # smooth. So the arc's gait first: where it stays on the soles it is the pivots' gait
-        # too (the two models agree there), else the pivots' gait is solved from the start.
+        # with pivots: the endless arc's gait first (_pivoting_gait)
         p = parameters(False)
         solve_started = time.perf_counter()
         warm = initial is not None
@@ -384,16 +382,7 @@ class GaitProblem:
         if pivots:
             arc_iterations = int(stats.get("iter_count", 0))
             p = parameters(True)
-            arc = _converged(stats, sol, bounds, tr.names)
-            if not (arc and on_the_soles(model, tr.unpack(sol["x"])[1])):
-                starts = [np.asarray(sol["x"]).ravel()] if arc else []
-                spent = arc_iterations
-                for start in [*starts, x0]:
-                    sol, stats = _solve(built, False, start, p, bounds, progress)
-                    spent += int(stats.get("iter_count", 0))
-                    if _converged(stats, sol, bounds, tr.names):
-                        break
-                stats["iter_count"] = spent
+            sol, stats = _pivoting_gait(built, model, sol, stats, x0, p, bounds, progress)
         iterations = int(stats.get("iter_count", 0))
         resolves = 0
         if len(passes) > 1 and stats.get("success", False):
@@ -527,6 +516,36 @@ def _solve(
         )
         built.after_solve()
         return result
+
+
+def _pivoting_gait(
+    built: BuiltProblem,
+    model: BipedModel,
+    sol: dict,
+    stats: dict,
+    x0: np.ndarray,
+    p: np.ndarray,
+    bounds: Bounds,
+    progress: Report | None,
+) -> tuple[dict, dict]:
+    """The pivoting rocker's solution (parameters ``p``) from the endless arc's (``sol``,
+    ``stats``; its start ``x0``). The pivot's dynamics jump at the sole's edges and the arc's
+    are smooth, so the arc's gait comes first: where it stays on the soles it is the pivots'
+    gait too (the two models agree there); else the pivots' gait is solved from it, then from
+    ``x0``. ``iter_count`` counts every stage."""
+    tr = built.transcription
+    arc = _converged(stats, sol, bounds, tr.names)
+    if arc and on_the_soles(model, tr.unpack(sol["x"])[1]):
+        return sol, stats
+    spent = int(stats.get("iter_count", 0))
+    starts = ([np.asarray(sol["x"]).ravel()] if arc else []) + [x0]
+    for start in starts:
+        sol, stats = _solve(built, False, start, p, bounds, progress)
+        spent += int(stats.get("iter_count", 0))
+        if _converged(stats, sol, bounds, tr.names):
+            break
+    stats["iter_count"] = spent
+    return sol, stats
 
 
 def on_the_soles(model: BipedModel, Z: np.ndarray) -> bool:
