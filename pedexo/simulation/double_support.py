@@ -37,7 +37,10 @@ the reference Python path: no compiled loop, sampled control, pushes or reflecte
 (an :class:`~pedexo.errors.InvalidInputError` names the option). The result is a
 :class:`~pedexo.simulation.Simulation` (playback, metrics and its file as for single support)
 whose ``trailing_force`` holds the trailing foot's force in double support (0 in single
-support) and whose ``stats["double_support"]`` lists each step's double-support time.
+support) and whose ``stats["double_support"]`` lists each step's double-support time, the
+lift-offs at the friction cone's edge (``liftoff_slips``) and those from a rocker's heel or toe
+edge (``edge_liftoffs``: where pivoting about it would need the ground to pull,
+:meth:`TwoDomainLoop.leaves_from_its_edge`), each with its time and normal force.
 """
 
 from __future__ import annotations
