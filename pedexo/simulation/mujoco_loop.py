@@ -63,13 +63,12 @@ def run_ticks(
     m, d = w.m, w.d
     rec = RunRecord()
     wall = time.perf_counter()
-    qpos, xpos, ext, qfrc = d.qpos, d.xpos, d.cfrc_ext, d.qfrc_applied
+    qpos, ext, qfrc = d.qpos, d.cfrc_ext, d.qfrc_applied
     step_physics, forces_after = mujoco.mj_step, mujoco.mj_rnePostConstraint
     body = [w.foot_body[leg] for leg in LEGS]
     geom = [w.foot_geom[leg] for leg in LEGS]
     motors = [w.order[leg][1][3:] for leg in LEGS]  # stance hip, knee, swing hip, knee dofs
-    radius = w.rocker_radius
-    z_index, pitch_index = (int(i) for i in w.order[stance][0][1:3])  # the root's, either leg
+    pitch_index = int(w.order[stance][0][2])  # the root's, either leg
     s = LEGS.index(stance)
     n_ticks = math.floor(o.duration / period + 1e-9)
     h_min = o.fall_height * leg_length
@@ -196,7 +195,7 @@ def run_ticks(
                     slip_since = None
             swing_was_down = swing_down
             pitch = qpos.item(pitch_index)
-            hip = qpos.item(z_index) - (xpos.item(body[s], 2) - radius)
+            hip = w.hip_height(LEGS[s])  # over the contact: the arc's bottom, or an edge
             if abs(pitch) > fall_pitch or hip < h_min:
                 fail(t, "fall", f"torso pitch {pitch:.3f} rad, hip height {hip:.3f} m")
                 break
