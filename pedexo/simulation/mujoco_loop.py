@@ -63,12 +63,16 @@ def run_ticks(
     m, d = w.m, w.d
     rec = RunRecord()
     wall = time.perf_counter()
-    qpos, ext, qfrc = d.qpos, d.cfrc_ext, d.qfrc_applied
+    qpos, xpos, xmat, ext, qfrc = d.qpos, d.xpos, d.xmat, d.cfrc_ext, d.qfrc_applied
     step_physics, forces_after = mujoco.mj_step, mujoco.mj_rnePostConstraint
     body = [w.foot_body[leg] for leg in LEGS]
     geom = [w.foot_geom[leg] for leg in LEGS]
     motors = [w.order[leg][1][3:] for leg in LEGS]  # stance hip, knee, swing hip, knee dofs
-    pitch_index = int(w.order[stance][0][2])  # the root's, either leg
+    z_index, pitch_index = (int(i) for i in w.order[stance][0][1:3])  # the root's, either leg
+    # the stance contact's height under the foot frame: MujocoWalker.hip_height's, inlined for
+    # the check after every physics step (R cos d: the arc's bottom, d = 0, or an edge)
+    radius, (heel, toe) = w.rocker_radius, w.model.sole_pitch_range
+    atan2, cos = math.atan2, math.cos
     s = LEGS.index(stance)
     n_ticks = math.floor(o.duration / period + 1e-9)
     h_min = o.fall_height * leg_length
@@ -195,7 +199,11 @@ def run_ticks(
                     slip_since = None
             swing_was_down = swing_down
             pitch = qpos.item(pitch_index)
-            hip = w.hip_height(LEGS[s])  # over the contact: the arc's bottom, or an edge
+            foot_z = xpos.item(body[s], 2)
+            if radius:
+                phi = atan2(xmat.item(body[s], 2), xmat.item(body[s], 0))
+                foot_z -= radius * cos(phi - min(max(phi, heel), toe))
+            hip = qpos.item(z_index) - foot_z
             if abs(pitch) > fall_pitch or hip < h_min:
                 fail(t, "fall", f"torso pitch {pitch:.3f} rad, hip height {hip:.3f} m")
                 break
