@@ -37,6 +37,7 @@ from ..errors import InvalidInputError
 from ..fitting import Child, FrameFit, build_urdf
 from .impact import Impact
 from .rocker import (
+    contact_acceleration,
     contact_point_jacobian,
     foot_radius,
     inelastic_impact,
@@ -380,10 +381,9 @@ class BipedModel:
         ad = np.zeros(7)
         ad[0], ad[1] = -drift[0], -drift[2]
         if self.foot_radius:  # d/dt (o'(φ) φ̇) = o'' φ̇² + o' φ̈: pivoting about an edge
-            curvature = self._stance_offset[2]
-            rate2 = float(self.stance_pitch_gradient @ dq) ** 2
-            ad[0] += curvature[0] * rate2
-            ad[1] += curvature[1] * rate2
+            rate = float(self.stance_pitch_gradient @ dq)
+            ax, az = contact_acceleration(drift, 0.0, rate, self._stance_offset)
+            ad[0], ad[1] = -ax, -az
         M = Jphi.T @ Me @ Jphi
         n = Jphi.T @ (Me @ ad + he)
         return M, n, Me, he, Jphi, ad
@@ -434,16 +434,8 @@ class BipedModel:
         acc = pin_.getFrameClassicalAcceleration(model, data, self._stance_foot, self._lwa)
         if not self.foot_radius:
             return np.array([acc.linear[0], acc.linear[2]])
-        # rocker feet: the contact's acceleration d²/dt² (C − o(φ)) = a_C − o' α − o'' φ̇²
-        # (rolling: the slip a_C,x − R α and the arc's a_C,z; pivoting: the edge point's)
-        _, slope, curvature = self._stance_offset
-        alpha, rate2 = acc.angular[1], float(self.stance_pitch_gradient @ dq) ** 2
-        return np.array(
-            [
-                acc.linear[0] - slope[0] * alpha - curvature[0] * rate2,
-                acc.linear[2] - slope[1] * alpha - curvature[1] * rate2,
-            ]
-        )
+        rate = float(self.stance_pitch_gradient @ dq)
+        return np.array(contact_acceleration(acc.linear, acc.angular[1], rate, self._stance_offset))
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """Generalized forces (5,) that produce ddq: M ddq + C dq + G (row 0 must be 0 = B u)."""

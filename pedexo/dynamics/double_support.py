@@ -43,7 +43,7 @@ import pinocchio as pin
 from .biped import BipedModel
 from .casadi_twin import BipedCasadi
 from .contacts import point_contacts
-from .rocker import contact_point_jacobian, inelastic_impact, sole_offset
+from .rocker import contact_acceleration, contact_point_jacobian, inelastic_impact, sole_offset
 
 __all__ = ["DoubleSupportCasadi", "DoubleSupportModel"]
 
@@ -171,10 +171,9 @@ class DoubleSupportModel:
             # a rocker's contact constraint C − o(φ) (pedexo.dynamics.rocker.sole_offset):
             # its drift a_C − o''(φ) φ̇², rolling (C_x − R φ, C_z) without the o'' term
             a = pin.getFrameClassicalAcceleration(m, d, frame, self._lwa).linear
-            _, slope, curvature = sole_offset(float(gradient @ q), self.radius, self._arc)
-            rows.append(contact_point_jacobian(J, slope, gradient))
-            rate2 = float(np.dot(gradient, dq)) ** 2
-            drift.append(a[[0, 2]] - np.asarray(curvature) * rate2)
+            offset = sole_offset(float(gradient @ q), self.radius, self._arc)
+            rows.append(contact_point_jacobian(J, offset[1], gradient))
+            drift.append(contact_acceleration(a, 0.0, float(np.dot(gradient, dq)), offset))
         return Me, he, np.vstack(rows), np.concatenate(drift), qe, dqe
 
     def torque_response(self, q, dq, u) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

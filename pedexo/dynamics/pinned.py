@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from .biped import BipedModel
 from .contacts import point_contacts
-from .rocker import sole_offset
+from .rocker import contact_acceleration, sole_offset
 
 __all__ = ["PhaseTorque", "PinnedDynamics"]
 
@@ -158,20 +158,18 @@ class PinnedDynamics:
         Me = pin.crba(pm, data, self._qz)
         h = pin.nonLinearEffects(pm, data, self._qz, self._v)
         J = pin.computeFrameJacobian(pm, data, self._qz, self._stance, self._lwa)
-        _, slope, curvature = self._offset
+        slope = self._offset[1]
         Jc = J[0:3:2].copy()
         Jc[0] -= slope[0] * J[4]
         Jc[1] -= slope[1] * J[4]
         pin.forwardKinematics(pm, data, self._qz, self._v, np.zeros(7))
         drift = pin.getFrameClassicalAcceleration(pm, data, self._stance, self._lwa).linear
-        rate2 = self._rate**2
+        ax, az = contact_acceleration(drift, 0.0, self._rate, self._offset)
         K = np.zeros((9, 9))
         K[:7, :7] = Me
         K[:7, 7:] = -Jc.T
         K[7:, :7] = Jc
-        rhs = np.concatenate(
-            [self._tau - h, [curvature[0] * rate2 - drift[0], curvature[1] * rate2 - drift[2]]]
-        )
+        rhs = np.concatenate([self._tau - h, [-ax, -az]])
         sol = np.linalg.solve(K, rhs)
         self._force = sol[7:]
         a = sol[:7]
@@ -199,13 +197,7 @@ class PinnedDynamics:
         acc = pin.getFrameClassicalAcceleration(pm, data, self._stance, self._lwa)
         if not self.R:
             return float(acc.linear[0]), float(acc.linear[2])
-        # rocker feet: the contact's acceleration d²/dt² (C − o(φ)) = a_C − o' α − o'' φ̇²
-        _, slope, curvature = self._offset
-        alpha, rate2 = float(acc.angular[1]), self._rate**2
-        return (
-            float(acc.linear[0] - slope[0] * alpha - curvature[0] * rate2),
-            float(acc.linear[2] - slope[1] * alpha - curvature[1] * rate2),
-        )
+        return contact_acceleration(acc.linear, float(acc.angular[1]), self._rate, self._offset)
 
     def swing_foot(self) -> tuple[float, float]:
         """(E_h, E_v) of the prepared state [m]: swing foot relative to the stance foot."""

@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = [
+    "contact_acceleration",
     "contact_point_jacobian",
     "foot_radius",
     "inelastic_impact",
@@ -111,6 +112,29 @@ def sole_pitch_range(extent: tuple[float, float] | None, radius: float) -> tuple
         return -math.inf, math.inf
     heel, toe = (max(-1.0, min(1.0, x / radius)) for x in extent)
     return math.asin(heel), math.asin(toe)
+
+
+def contact_acceleration(
+    linear: np.ndarray, alpha: float, rate: float, offset: tuple[Pair, Pair, Pair]
+) -> Pair:
+    """(x, z) [m/s²] of a rocker's contact: d²/dt² (C − o(φ)) = a_C − o'(φ) α − o''(φ) φ̇²
+    (rolling, the slip a_C,x − R α and the arc's a_C,z; on an edge, the edge point's).
+
+    Args:
+        linear: the foot frame's classical linear acceleration a_C (3,) [m/s²], world axes.
+        alpha: its angular acceleration about +y [rad/s²].
+        rate: its pitch rate φ̇ [rad/s].
+        offset: :func:`sole_offset` at its pitch φ.
+
+    With the frame's drift (zero joint accelerations, so α = 0 on a planar chain) it is the
+    drift of the contact constraint.
+    """
+    _, slope, curvature = offset
+    rate2 = rate * rate
+    return (
+        float(linear[0] - slope[0] * alpha - curvature[0] * rate2),
+        float(linear[2] - slope[1] * alpha - curvature[1] * rate2),
+    )
 
 
 def contact_point_jacobian(
