@@ -11,6 +11,10 @@ is solved cold (from the reference gait), every later one warm, from the case of
 solved before it that is nearest in age, height and mass (:func:`distance`). A warm start
 converges to the cold start's gait, to the solver's tolerance, in about half the iterations.
 
+The chunks go to the engine fastest speed group first, since those solves are the longest (the
+30 census cases: 11-26 iterations a case from Very Slow to Free, 34-209 at Fast, 150-330 at
+Very Fast). Started last, the largest chunk would leave one worker alone with it at the end.
+
 **Determinism.** The chunks follow from the list of cases alone: not from the engine, the
 number of workers or the order in which chunks finish; a chunk runs its cases in order, so a
 case starts from the same neighbour on every engine and gives the same gait, bit for bit. A
@@ -30,6 +34,7 @@ from typing import Any
 from .errors import PedexoError
 from .fitting.child import Child
 from .gait.gait import Gait
+from .gait.schwartz import SPEEDS
 from .library_index import run_case
 
 __all__ = ["CHUNK_SIZE", "SCALES", "distance", "features", "plan_chunks", "run_chunk", "work"]
@@ -73,7 +78,8 @@ def distance(a: Mapping[str, float], b: Mapping[str, float]) -> float:
 
 def plan_chunks(cases: Sequence[Mapping[str, Any]]) -> list[list[int]]:
     """The chunks of ``cases`` (see the module) as lists of indices into ``cases``, each in its
-    solve order; the chunks ordered by their first case in ``cases``."""
+    solve order; the chunks ordered by their speed group, fastest first, then by their first
+    case in ``cases``."""
     groups: dict[tuple[str, str], list[int]] = {}
     for i, case in enumerate(cases):
         groups.setdefault((case["option_set"], case["speed"]), []).append(i)
@@ -93,7 +99,12 @@ def plan_chunks(cases: Sequence[Mapping[str, Any]]) -> list[list[int]]:
             end = start + small + (c < extra)
             chunks.append(ordered[start:end])
             start = end
-    return sorted(chunks, key=min)
+    return sorted(chunks, key=lambda chunk: (-_speed_rank(cases[chunk[0]]["speed"]), min(chunk)))
+
+
+def _speed_rank(speed: object) -> int:
+    """The place of a speed group in :data:`~pedexo.gait.SPEEDS` (slowest 0; -1: not one)."""
+    return SPEEDS.index(speed) if speed in SPEEDS else -1
 
 
 def nearest(case: Mapping[str, Any], solved: Sequence[tuple[Mapping[str, Any], Gait]]) -> int:

@@ -223,11 +223,13 @@ def test_a_resumed_chunk_starts_from_the_same_neighbour(serial, tmp_path):
 
 def test_the_chunks_follow_the_cases_alone(children):
     """The 30 census cases: 10 chunks of 3, each of one speed group and of children next in
-    size; the same chunks whatever order the cases come in. A measured child without a height
-    comes last in its group."""
+    size, the fastest group's first; the same chunks whatever order the cases come in. A
+    measured child without a height comes last in its group."""
     cases = plan_cases()
     chunks = plan_chunks(cases)
     assert len(chunks) == 10 and {len(c) for c in chunks} == {CHUNK_SIZE}
+    groups = [cases[c[0]]["speed"] for c in chunks]
+    assert groups == [s for s in reversed(pedexo.SPEEDS) for _ in range(2)]
     for chunk in chunks:
         assert len({cases[i]["speed"] for i in chunk}) == 1
         heights = [features(cases[i])["height"] for i in chunk]
