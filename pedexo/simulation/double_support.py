@@ -492,6 +492,10 @@ class _Walk:
                 self.durations.append(t - (ds_start or 0.0))
                 self.duration_ends.append(t)
                 ds_start, domain = None, _SS
+                # the lift-off state once more, in single support: the torques at the samples
+                # are replayed in order, and a controller with on_contact (a lift-off's fade,
+                # TwoDomainController) then sees the domain change at the same state
+                self.emit([t], [x], domain)
                 continue
             if name != "impact":
                 self.fail(t, *loop.failure(name, domain, x))

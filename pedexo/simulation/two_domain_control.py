@@ -38,6 +38,17 @@ On the gait's own double support the corrections are zero (to the path splines' 
 ``on_contact(double_support)`` before each torque request (what a foot switch or a load cell
 reports on hardware; :func:`~pedexo.simulation.double_support.simulate_double_support` and the
 MuJoCo engine do). Until told otherwise it is in single support.
+
+**Lift-off.** The double-support law does not track the trailing leg's joints (the closed
+chain sets them), so at the lift-off they are off the single-support law's path: in MuJoCo by
+about 1° at the swing knee, which the paper's stiff gains (3000 N·m/rad) answered with a
+single tick of 75 N·m at age 6 (48 N·m at age 8, 38 N·m at age 11). So the single-support
+law starts from where the leg is: its PD torque at the lift-off, u_PD(s₀) = P e₀ + D ė₀, is
+faded out over the next ``liftoff_window`` w of phase, u = u*(s) + P e + D ė − b(σ) u_PD(s₀),
+with σ = (s − s₀)/w and b = 1 − 3σ² + 2σ³ (1 at the lift-off, 0 from σ = 1 on, both with
+zero slope): the torque goes on from the feed-forward, and the PD takes over as the initial
+error fades (a bumpless transfer). On the rigid model, which lifts off on the path,
+u_PD(s₀) ≈ 0.5 N·m.
 """
 
 from __future__ import annotations
@@ -56,6 +67,10 @@ from ..gait.parametric import design_pivots
 from .controllers import FeedforwardPD
 
 __all__ = ["TwoDomainController"]
+
+DEFAULT_LIFTOFF_WINDOW = 0.1
+"""Phase width w over which :class:`TwoDomainController` fades out the single-support PD torque
+of the lift-off (see the module)."""
 
 DEFAULT_DESIGN_FRICTION = 0.4
 """μ of the load split when the gait's options carry no design friction (GaitOptions' default)."""
@@ -79,6 +94,8 @@ class TwoDomainController:
             8-year-old's landings when it was developed.
         single: the single-support controller; default :class:`FeedforwardPD` of the
             concatenated gait (the paper's gains).
+        liftoff_window: w [-], the phase over which the lift-off's PD torque fades out (see
+            the module), in [0, 1]; 0: none.
 
     Attributes:
         double_support: both feet are on the ground (set by :meth:`on_contact`).
@@ -94,6 +111,7 @@ class TwoDomainController:
         friction: float | None = None,
         max_correction: float = 20.0,
         single: FeedforwardPD | None = None,
+        liftoff_window: float = DEFAULT_LIFTOFF_WINDOW,
     ) -> None:
         if not isinstance(gait, MultiDomainGait):
             raise InvalidInputError(
@@ -102,6 +120,7 @@ class TwoDomainController:
         OutOfRangeError.check("frequency", frequency, 0.0, 200.0, "rad/s", low_open=True)
         OutOfRangeError.check("speed_gain", speed_gain, 0.0, 200.0, "1/s")
         OutOfRangeError.check("max_correction", max_correction, 0.0, 1000.0, "N·m")
+        OutOfRangeError.check("liftoff_window", liftoff_window, 0.0, 1.0, "")
         if friction is None:
             friction = gait.options.get("design_friction") or gait.options.get("friction")
             friction = DEFAULT_DESIGN_FRICTION if friction is None else friction
@@ -114,6 +133,7 @@ class TwoDomainController:
             "friction": friction,
             "max_correction": max_correction,
             "single": single,
+            "liftoff_window": liftoff_window,
         }
         self.gait = gait
         self.model = gait.gait.model if model is None else model
@@ -124,22 +144,43 @@ class TwoDomainController:
             float(friction),
         )
         self.max_correction = float(max_correction)
+        self.liftoff_window = float(liftoff_window)
         # the domain as the gait was designed: arcs that go on past the soles when the optimizer
         # held the contacts on them (pedexo.gait.parametric.design_pivots)
         design = GaitOptions.from_dict(gait.gait.options)
         self.double = DoubleSupportModel(self.model, pivots=design_pivots(design))
         self.double_support = False
         self._path = _double_support_path(self.model, gait)
+        self._lifted = False  # a lift-off reported, its PD torque not yet taken
+        self._fade: tuple[float, np.ndarray] | None = None  # (s₀, u_PD(s₀)) while it fades
 
     def on_contact(self, double_support: bool) -> None:
         """The simulator's (or the foot switches') report: both feet are on the ground."""
-        self.double_support = bool(double_support)
+        double_support = bool(double_support)
+        if self.double_support and not double_support and self.liftoff_window > 0:
+            self._lifted = True
+        elif double_support:
+            self._lifted, self._fade = False, None
+        self.double_support = double_support
 
     def __call__(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torques u (4,) [N·m] at the pinned state (q, dq), in the reported domain."""
-        if not self.double_support:
-            return np.asarray(self.single(q, dq), dtype=float)
-        return self.double_support_torques(q, dq)
+        if self.double_support:
+            return self.double_support_torques(q, dq)
+        u = np.asarray(self.single(q, dq), dtype=float)
+        if not self._lifted and self._fade is None:
+            return u
+        s = self.single.phase(q, dq)[0]
+        if self._lifted:  # the first state after the lift-off
+            self._lifted = False
+            self._fade = (s, u - self.single.feedforward(s))
+        s0, u_pd = self._fade  # type: ignore[misc]
+        sigma = (s - s0) / self.liftoff_window
+        if sigma >= 1.0:
+            self._fade = None
+            return u
+        sigma = max(sigma, 0.0)
+        return u - (1.0 - sigma * sigma * (3.0 - 2.0 * sigma)) * u_pd
 
     def double_support_torques(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """The double-support law of the module at (q, dq) [N·m]."""
@@ -169,8 +210,9 @@ class TwoDomainController:
         return u + split
 
     def reset(self) -> None:
-        """Single support until told otherwise."""
+        """Single support until told otherwise (no lift-off to fade)."""
         self.double_support = False
+        self._lifted, self._fade = False, None
 
     def describe(self) -> dict[str, Any]:
         """JSON-ready summary: the law, its gains and the single-support controller's own."""
@@ -180,19 +222,28 @@ class TwoDomainController:
             "speed_gain": self.speed_gain,
             "friction": self.friction,
             "max_correction": self.max_correction,
+            "liftoff_window": self.liftoff_window,
             "single_support": self.single.describe(),
         }
 
     def __getstate__(self) -> dict[str, Any]:
-        """A pickle keeps the constructor's arguments and the reported domain; the splines and
-        Pinocchio's data are rebuilt."""
-        return {**self._init_kwargs, "double_support": self.double_support}
+        """A pickle keeps the constructor's arguments, the reported domain and a lift-off's
+        fade; the splines and Pinocchio's data are rebuilt."""
+        fade = self._fade
+        return {
+            **self._init_kwargs,
+            "double_support": self.double_support,
+            "liftoff": (self._lifted, None if fade is None else (fade[0], fade[1].tolist())),
+        }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state = dict(state)
         gait, double_support = state.pop("gait"), state.pop("double_support", False)
+        lifted, fade = state.pop("liftoff", (False, None))
         self.__init__(gait, **state)  # type: ignore[misc]
         self.double_support = double_support
+        self._lifted = lifted
+        self._fade = None if fade is None else (fade[0], np.array(fade[1], dtype=float))
 
     def __repr__(self) -> str:
         return (

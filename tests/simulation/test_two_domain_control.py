@@ -39,10 +39,40 @@ def test_on_the_gait_the_law_gives_the_optimized_torques():
     controller.on_contact(True)
     for q, dq, u in zip(gait.gait.q[:n], gait.gait.dq[:n], gait.gait.u[:n]):
         assert np.max(np.abs(controller(q, dq) - u)) < 0.5  # of a 33 N·m peak
-    controller.on_contact(False)
+    controller.reset()
     phase_law = FeedforwardPD(gait.gait)
     for q, dq in zip(gait.gait.q[::5], gait.gait.dq[::5]):
         assert np.array_equal(controller(q, dq), phase_law(q, dq))
+
+
+def test_the_lift_off_is_bumpless():
+    """The double-support law leaves the trailing leg's joints to the closed chain: in MuJoCo
+    they reach the lift-off about 1° off the single-support path, and the paper's stiff PD
+    answered with one tick of up to 75 N·m. At a lift-off state with the swing knee 1° off,
+    the law gives the feed-forward torques there (where FeedforwardPD is 50 N·m away); over
+    the window the difference to FeedforwardPD shrinks with b(σ), and from its end on the law
+    is FeedforwardPD again."""
+    _model, gait = two_domain_gait(8)
+    controller = TwoDomainController(gait)
+    phase_law = controller.single
+    n = len(gait.t_ds)
+    q0, dq0 = gait.gait.q[n - 1].copy(), gait.gait.dq[n - 1]
+    q0[4] += np.radians(1.0)
+    controller.on_contact(True)
+    controller(q0, dq0)
+    controller.on_contact(False)
+    s0 = phase_law.phase(q0, dq0)[0]
+    assert np.allclose(controller(q0, dq0), phase_law.feedforward(s0), atol=1e-12)
+    kick = phase_law(q0, dq0) - phase_law.feedforward(s0)
+    assert abs(kick[3]) > 40.0
+    gaps = []
+    for q, dq in zip(gait.gait.q[n:], gait.gait.dq[n:]):
+        sigma = (phase_law.phase(q, dq)[0] - s0) / controller.liftoff_window
+        gap = controller(q, dq) - phase_law(q, dq)
+        b = 0.0 if sigma >= 1 else 1 - 3 * sigma**2 + 2 * sigma**3
+        assert np.allclose(gap, -b * kick, atol=1e-9)
+        gaps.append(np.max(np.abs(gap)))
+    assert gaps[0] > 1.0 and gaps[-1] == 0.0 and np.all(np.diff(gaps) <= 1e-12)
 
 
 def test_rigid_walk_keeps_the_optimized_step_where_the_phase_law_slips():
@@ -91,6 +121,9 @@ def test_mujoco_walks_the_two_domain_gait_with_it():
     assert np.mean(walk.step_periods) == pytest.approx(gait.step_period, rel=0.02)
     down = np.array(walk.stats["trailing_contact_times"], dtype=float)
     assert np.allclose(down[:-1], gait.T_ds, rtol=0.1)
+    # the swing knee within 3 times the optimizer's peak (4 times, in one tick at a lift-off,
+    # before the lift-off's PD torque faded out)
+    assert np.abs(walk.u[:, 3]).max() < 3.0 * np.abs(gait.gait.u[:, 3]).max()
 
 
 def test_pickles_describes_itself_and_refuses_bad_input():
@@ -100,6 +133,14 @@ def test_pickles_describes_itself_and_refuses_bad_input():
     copy = pickle.loads(pickle.dumps(controller))  # the reported domain travels too
     q, dq = gait.gait.q[3], gait.gait.dq[3]
     assert copy.double_support and np.array_equal(copy(q, dq), controller(q, dq))
+    n = len(gait.t_ds)
+    lifted = gait.gait.q[n - 1] + np.array([0, 0, 0, 0, 0.02])
+    controller.on_contact(False)
+    controller(lifted, gait.gait.dq[n - 1])
+    copy = pickle.loads(pickle.dumps(controller))  # and a lift-off's fade
+    q, dq = gait.gait.q[n + 2], gait.gait.dq[n + 2]
+    assert np.array_equal(copy(q, dq), controller(q, dq))
+    assert not np.allclose(controller(q, dq), controller.single(q, dq))
     summary = json.loads(json.dumps(controller.describe()))
     assert summary["name"] == "TwoDomainController" and summary["frequency"] == 20.0
     for name, value in (
@@ -107,6 +148,7 @@ def test_pickles_describes_itself_and_refuses_bad_input():
         ("speed_gain", -1.0),
         ("friction", 3.0),
         ("max_correction", -1.0),
+        ("liftoff_window", 2.0),
     ):
         with pytest.raises(OutOfRangeError, match=name):
             TwoDomainController(gait, **{name: value})
