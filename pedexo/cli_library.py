@@ -52,6 +52,7 @@ def _cmd_library(args: argparse.Namespace) -> int:
         option_sets=_option_sets(args),
         snap_to_hole=args.snap_to_hole,
         stability=args.stability,
+        mujoco=args.mujoco,
         workers=args.workers,
         scheduler=args.scheduler,
         retry_failed=args.retry_failed,
@@ -108,6 +109,12 @@ def add_library_command(sub: Any, common: list[Any]) -> None:
         "GaitOptions.paper())",
     )
     p.add_argument("--stability", action="store_true", help="Poincaré analysis of each gait too")
+    p.add_argument(
+        "--mujoco",
+        type=float,
+        metavar="SECONDS",
+        help="walk each gait in MuJoCo for SECONDS too (the mujoco_ columns of index.csv)",
+    )
     p.add_argument("--workers", type=int, metavar="N", help="local processes (default all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask scheduler instead")
     p.add_argument("--retry-failed", action="store_true", help="run failed cases again")

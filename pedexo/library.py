@@ -4,20 +4,22 @@
 The cases are children (the census child of each age of a grid, :meth:`Child.from_age`, and/or
 the measured children of a CSV file, :data:`~pedexo.library_index.CHILD_COLUMNS`) × Schwartz's
 speed groups (:data:`~pedexo.gait.SPEEDS`) × option sets (named :class:`~pedexo.GaitOptions`
-overrides). A case is one :func:`~pedexo.optimize_gait`, and with ``stability=True`` one
-:func:`~pedexo.poincare_analysis` too (≈ 1 s). The folder holds:
+overrides). A case is one :func:`~pedexo.optimize_gait`, with ``stability=True`` one
+:func:`~pedexo.poincare_analysis` too (≈ 1 s), and with ``mujoco=SECONDS`` a walk of the gait
+in MuJoCo for that long (≈ 0.3 s per simulated second). The folder holds:
 
 * ``gaits/<case>.json``: the gait of every solved case (:meth:`Gait.save`'s format);
 * ``index.csv``: one row per case, failed ones included with their reason
   (:data:`~pedexo.library_index.COLUMNS`); ``pandas.read_csv("index.csv")`` reads it;
-* ``library.png``: the population figure (:func:`~pedexo.library_index.plot_library`);
+* ``library.png``: the population figure (:func:`~pedexo.library_figure.plot_library`);
 * ``library.json``: what marks the folder as a pedexo library (options, counts, version,
   ``complete``), written before the first case;
 * ``cases/<case>.json``: the cache, one record per finished case (its key, its row, the
   SHA-256 of its gait file).
 
 **Resuming.** A case's key is the SHA-256 of its inputs (the child's values and frame settings,
-the speed group, the whole resolved options, the stability settings) and the pedexo version. A
+the speed group, the whole resolved options, the stability and MuJoCo settings) and the pedexo
+version. A
 case whose record has its key (and, if solved, a gait file with the recorded SHA-256) is reused:
 running :func:`library` again on the folder after an interruption, or with more children,
 computes only what is missing. A solver failure (``failed``) or a bad child (``invalid``) is a
@@ -84,13 +86,13 @@ from .gait import SPEEDS, Gait, GaitOptions
 from .gait.schwartz import check_speed
 from .library_chunks import run_chunk, work
 from .library_engines import Engine, connect, engine, optional_module
+from .library_figure import plot_library
 from .library_folder import FORMAT, KINDS, MARKER, LibraryFolder, Result, format_value, parse_value
 from .library_index import (
     COLUMNS,
     NAME,
     blank_row,
     plan_cases,
-    plot_library,
     resolve_option_set,
 )
 
@@ -135,6 +137,8 @@ class LibraryOptions:
             ``max_iter`` gets :data:`~pedexo.library_index.LIBRARY_MAX_ITER`.
         snap_to_hole: the fitted thigh length on the nearest hole (see ``fit_exoskeleton``).
         stability: also run the Poincaré analysis of every gait (≈ 1 s per case).
+        mujoco: also walk every gait in MuJoCo for this long [s], in (0, 600] (the ``mujoco_``
+            columns; ``None``: no walk).
         workers: processes of the local pool (default: every CPU); 1: serial, in this process.
         scheduler: the address of a Dask scheduler (``tcp://host:8786``) to run the cases on.
         retry_failed: run again the cases recorded as failed or invalid.
@@ -148,6 +152,7 @@ class LibraryOptions:
     option_sets: tuple[Mapping[str, Any], ...] = ()
     snap_to_hole: bool = True
     stability: bool = False
+    mujoco: float | None = None
     workers: int | None = None
     scheduler: str | None = None
     retry_failed: bool = False
@@ -376,6 +381,7 @@ def library(
         opts.option_sets,
         snap_to_hole=opts.snap_to_hole,
         stability=opts.stability,
+        mujoco=opts.mujoco,
     )
     owned = None  # the scheduler is reached before the folder is made
     if opts.scheduler is not None:

@@ -1,5 +1,11 @@
 """The index of a gait library (:mod:`pedexo.library`): its cases, the run of one case into its
-row, the columns of ``index.csv`` and the population figure.
+row and the columns of ``index.csv`` (the population figure: :mod:`pedexo.library_figure`).
+
+A case's checks beyond the optimizer's are optional: the Poincaré analysis of its closed loop
+(``stability``) and a walk of its gait in MuJoCo on the same URDF (``mujoco``: the duration),
+the independent simulator with compliant, one-sided, frictional contacts. A gait that solves
+can still fail there (the 6-year-old's Very Fast step leaves the ground after two steps: it
+runs), so a clinic that picks gaits from the index can ask for it.
 
 A case is a small dict (the child's values, the frame settings, the speed group, the resolved
 :class:`~pedexo.GaitOptions`, the stability settings, the pedexo version, and its names), so
@@ -25,11 +31,11 @@ from typing import Any
 
 import numpy as np
 
-from ._files import jsonable, write_atomic
+from ._files import jsonable
 from ._version import __version__
-from .conventions import ACTUATED
+from .conventions import ACTUATED, DEFAULT_GROUND_FRICTION
 from .dynamics import BipedModel
-from .errors import InvalidInputError, PedexoError, SolverError
+from .errors import InvalidInputError, OutOfRangeError, PedexoError, SolverError
 from .fitting import Child, actuator, fit_exoskeleton
 from .gait import (
     DEFAULT_MODE,
@@ -44,7 +50,7 @@ from .gait import (
 )
 from .gait.schwartz import check_speed
 from .report import within_rating
-from .simulation import default_controller, poincare_analysis
+from .simulation import default_controller, poincare_analysis, simulate
 from .simulation.stability import STABILITY_TOLERANCES
 
 __all__ = [
@@ -55,11 +61,12 @@ __all__ = [
     "FEET",
     "LIBRARY_MAX_ITER",
     "NAME",
+    "QUANTITIES",
+    "UNITS",
     "blank_row",
     "case_key",
     "check_children",
     "plan_cases",
-    "plot_library",
     "read_children",
     "resolve_option_set",
     "run_case",
@@ -85,8 +92,10 @@ CENSUS_AGES = (6.0, 7.0, 8.0, 9.0, 10.0, 11.0)
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*\Z")
 """A child id or option-set name: it becomes part of file names."""
 
-_QUANTITIES = ("step_period", "step_length", "speed")
-_UNITS = {"step_period": "s", "step_length": "m", "speed": "m/s"}
+QUANTITIES = ("step_period", "step_length", "speed")
+"""The spatiotemporal quantities of a row, each with its Table 5 bounds."""
+UNITS = {"step_period": "s", "step_length": "m", "speed": "m/s"}
+"""The SI unit of each of :data:`QUANTITIES`."""
 _MOTORS = {"hip": (0, 2), "knee": (1, 3)}
 _CONTACT = (
     "min_normal_force",
@@ -132,7 +141,7 @@ def _columns() -> tuple[tuple[str, str, str], ...]:
         ("open_loop_passed", "bool", "the open-loop check passed"),
         ("n_sd", "float", "the bounds are Table 5's mean ± n_sd SD"),
     ]
-    for q, unit in _UNITS.items():
+    for q, unit in UNITS.items():
         c += [
             (q, "float", f"the gait's {q.replace('_', ' ')} [{unit}]"),
             (f"{q}_low", "float", f"the child's Table 5 lower bound [{unit}]"),
@@ -166,8 +175,14 @@ def _columns() -> tuple[tuple[str, str, str], ...]:
         ("stable", "bool", "spectral radius < 1"),
         ("stability_step_period", "float", "step period of the Poincaré fixed point [s]"),
         ("stability_reason", "str", "why the Poincaré analysis failed"),
+        ("mujoco_outcome", "str", "the MuJoCo walk (mujoco=SECONDS): completed | its failure"),
+        ("mujoco_steps", "int", "steps of the MuJoCo walk"),
+        ("mujoco_step_period", "float", "mean step period of the MuJoCo walk's last 10 steps [s]"),
+        ("mujoco_period_change", "float", "mujoco_step_period / step_period - 1"),
+        ("mujoco_reason", "str", "the MuJoCo walk's failure, or why it did not run"),
         ("optimize_time", "float", "wall time to the optimized gait [s]"),
         ("stability_time", "float", "wall time of the Poincaré analysis [s]"),
+        ("mujoco_time", "float", "wall time of the MuJoCo walk [s]"),
         ("wall_time", "float", "wall time of the case on its worker [s]"),
         ("pedexo_version", "str", "version of pedexo that ran the case"),
         ("gait_file", "str", "the gait file, relative to the library folder"),
@@ -302,6 +317,8 @@ def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]
 def case_key(case: Mapping[str, Any]) -> str:
     """SHA-256 of a case's inputs and the pedexo version (not of its names): the cache key."""
     inputs = {k: case[k] for k in ("child", "frame", "speed", "options", "stability", "version")}
+    if case.get("mujoco") is not None:  # (none adds no key: the keys stay those of before)
+        inputs["mujoco"] = case["mujoco"]
     text = json.dumps(jsonable(inputs), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
@@ -314,10 +331,17 @@ def plan_cases(
     *,
     snap_to_hole: bool = True,
     stability: bool = False,
+    mujoco: float | None = None,
 ) -> list[dict[str, Any]]:
     """The cases, in the index's order (children, then speeds, then option sets), each with
     its ``name`` (``<child>_<speed>_<option set>``) and ``key``. Neither ages nor children:
-    :data:`CENSUS_AGES`; no option set: :data:`DEFAULT_OPTION_SET`."""
+    :data:`CENSUS_AGES`; no option set: :data:`DEFAULT_OPTION_SET`. ``mujoco``: the duration
+    [s] of each gait's MuJoCo walk (at μ = :data:`~pedexo.conventions.DEFAULT_GROUND_FRICTION`;
+    ``None``: no walk)."""
+    walk = None
+    if mujoco is not None:
+        OutOfRangeError.check("mujoco", mujoco, 0.0, 600.0, "s", low_open=True)
+        walk = {"duration": float(mujoco), "ground_friction": DEFAULT_GROUND_FRICTION}
     if not ages and children is None:
         ages = CENSUS_AGES
     speeds = [check_speed(s) for s in speeds]
@@ -359,6 +383,7 @@ def plan_cases(
                     "speed": speed,
                     "options": options,
                     "stability": dict(STABILITY_TOLERANCES) if stability else None,
+                    "mujoco": walk,
                     "version": __version__,
                 }
                 case["key"] = case_key(case)
@@ -412,7 +437,7 @@ def _gait_columns(row: dict[str, Any], gait: Gait) -> None:
         open_loop_interval_error_deg=float(check["max_interval_error_deg"]),
         open_loop_passed=bool(check.get("passed", False)),
     )
-    for q in _QUANTITIES:
+    for q in QUANTITIES:
         value = float(getattr(gait, q))
         low, high = (float(b) for b in gait.bounds[q])
         row.update({q: value, f"{q}_on_bound": _on_bound(value, low, high)})
@@ -444,6 +469,30 @@ def _gait_columns(row: dict[str, Any], gait: Gait) -> None:
 
 def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
+
+
+def _mujoco_columns(
+    row: dict[str, Any], model: BipedModel, gait: Gait, walk: Mapping[str, Any]
+) -> None:
+    """The MuJoCo walk's columns of a solved case (the default controller, ``walk``: the
+    duration and μ); a walk that cannot run (no MuJoCo) is a reason, not a failed case."""
+    clock = time.perf_counter()
+    try:
+        sim = simulate(model, gait, engine="mujoco", **walk)
+    except ImportError as error:
+        row["mujoco_reason"] = f"{_one_line(error)}: pip install 'pedexo[mujoco]'"
+        return
+    except PedexoError as error:
+        row["mujoco_reason"] = _one_line(error)
+        return
+    finally:
+        row["mujoco_time"] = time.perf_counter() - clock
+    periods = np.asarray(sim.step_periods, dtype=float)
+    row.update(mujoco_outcome=sim.outcome, mujoco_steps=len(periods))
+    row["mujoco_reason"] = sim.failure_detail or None
+    if len(periods):
+        period = float(np.mean(periods[-10:]))
+        row.update(mujoco_step_period=period, mujoco_period_change=period / gait.step_period - 1)
 
 
 def run_case(case: Mapping[str, Any], start: tuple[str, Gait] | None = None) -> dict[str, Any]:
@@ -490,6 +539,8 @@ def run_case(case: Mapping[str, Any], start: tuple[str, Gait] | None = None) -> 
             except PedexoError as error:  # no fixed point is a result of the case
                 row["stability_reason"] = _one_line(error)
             row["stability_time"] = time.perf_counter() - clock
+        if case.get("mujoco") is not None:
+            _mujoco_columns(row, model, gait, case["mujoco"])
         # Gait.save's bytes; the file is written by the process that collects the rows.
         text = json.dumps(jsonable(gait.to_dict()), indent=1, allow_nan=False) + "\n"
         row.update(status="ok", gait_file=f"gaits/{case['name']}.json")
@@ -502,92 +553,3 @@ def run_case(case: Mapping[str, Any], start: tuple[str, Gait] | None = None) -> 
         row.update(status="error", reason=f"{type(error).__name__}: {_one_line(error)}")
     row["wall_time"] = time.perf_counter() - started
     return {"row": row, "gait": text}
-
-
-# -- the figure ----------------------------------------------------------------------------------
-def _bands(speed: str, n_sd: float = 2.0) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Ages 6-11 and, per quantity, (mean, low, high) of the census child's Table 5 values."""
-    ages = np.linspace(6.0, 11.0, 26)
-    out: dict[str, list] = {q: [] for q in _QUANTITIES}
-    for age in ages:
-        t = spatiotemporal(Child.from_age(float(age)).leg_length, speed)
-        for q in _QUANTITIES:
-            mean, sd = getattr(t, q), getattr(t, f"{q}_sd")
-            out[q].append((mean, mean - n_sd * sd, mean + n_sd * sd))
-    return ages, {q: np.array(v) for q, v in out.items()}
-
-
-def plot_library(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> Path:
-    """The population figure (PNG): step period, step length and speed against age per speed
-    group over the census child's Table 5 bands (mean ± 2 SD, dashed: the mean; a measured
-    child is an open marker with its own bounds as a bar), the motors' peak and RMS torques over
-    the actuator's ratings, and the Poincaré spectral radius when the library has it. Cases
-    without a gait or an age are counted in the title."""
-    # matplotlib loads here, in the process that draws, not in every worker that runs cases.
-    from matplotlib.figure import Figure
-
-    good = [r for r in rows if r.get("status") == "ok" and r.get("age") is not None]
-    speeds = [s for s in SPEEDS if any(r.get("speed_group") == s for r in rows)]
-    sets = list(dict.fromkeys(r["option_set"] for r in good))
-    colour = {s: f"C{i}" for i, s in enumerate(SPEEDS)}
-    marker = dict(zip(sets, "osD^v<>p*h" * len(sets)))
-    groups: dict[tuple[str, str, bool], list[Mapping[str, Any]]] = {}
-    for r in good:  # one line per group: a figure of thousands of children stays fast
-        groups.setdefault((r["speed_group"], r["option_set"], r["source"] == "census"), []).append(
-            r
-        )
-    fig = Figure(figsize=(15, 8.5), layout="constrained")
-    axes = fig.subplots(2, 3, sharex=True).ravel()
-    for ax, q in zip(axes, _QUANTITIES):
-        for speed in speeds:
-            ages, bands = _bands(speed)
-            c = colour[speed]
-            ax.fill_between(ages, bands[q][:, 1], bands[q][:, 2], color=c, alpha=0.12, lw=0)
-            ax.plot(ages, bands[q][:, 0], color=c, lw=0.8, ls="--")
-        for (speed, name, census), group in groups.items():
-            c, age = colour[speed], [r["age"] for r in group]
-            ax.plot(age, [r[q] for r in group], marker[name], color=c, mfc=c if census else "none")
-            if not census:  # a measured child's own bounds
-                low, high = [r[f"{q}_low"] for r in group], [r[f"{q}_high"] for r in group]
-                ax.vlines(age, low, high, color=c, lw=0.6)
-        label = q.replace("_", " ")
-        ax.set(ylabel=f"{label} ({_UNITS[q]})", title=f"{label} against Table 5 ± 2 SD")
-    act = actuator()
-    ratings = {"peak": (act.peak_torque, "-"), "rms": (act.continuous_torque, "--")}
-    for ax, kind in zip(axes[3:5], ratings):
-        for (speed, _, _), group in groups.items():
-            age, c = [r["age"] for r in group], colour[speed]
-            ax.plot(age, [r[f"{kind}_torque_hip"] for r in group], "o", color=c)
-            ax.plot(age, [r[f"{kind}_torque_knee"] for r in group], "s", color=c, mfc="none")
-        for name, (level, style) in ratings.items():
-            rating = "continuous" if name == "rms" else "peak"
-            ax.axhline(level, color="r", ls=style, lw=1.0, label=f"{rating} rating {level:g} N m")
-        ax.set(ylabel="torque (N m)", ylim=(0, None), title=f"{kind} motor torque over a stride")
-        ax.legend(fontsize=7, loc="upper left", title="filled: hip, open: knee", title_fontsize=7)
-    radius = [r for r in good if r.get("spectral_radius") is not None]
-    for speed in speeds:
-        mine = [r for r in radius if r["speed_group"] == speed]
-        spectral = [r["spectral_radius"] for r in mine]
-        axes[5].plot([r["age"] for r in mine], spectral, "o", color=colour[speed])
-    if radius:
-        axes[5].axhline(1.0, color="r", lw=1.0)
-        axes[5].set(ylabel="spectral radius", title="Poincaré spectral radius (stable < 1)")
-    else:
-        axes[5].set_axis_off()
-    for ax in axes[3:]:
-        ax.set_xlabel("age (yr)")
-        ax.tick_params(labelbottom=True)
-    handles = [axes[0].plot([], [], "o", color=colour[s], label=s)[0] for s in speeds]
-    if len(sets) > 1:
-        handles += [axes[0].plot([], [], marker[n], color="0.4", label=n)[0] for n in sets]
-    where = {"loc": "center"} if not radius else {"loc": "outside lower center", "ncols": 8}
-    (axes[5] if not radius else fig).legend(handles=handles, title="speed group", **where)
-    left = len(rows) - len(good)
-    note = f" ({left} not shown: no gait or no age)" if left else ""
-    fig.suptitle(f"gait library: {len(good)} of {len(rows)} cases{note}")
-    try:
-        return write_atomic(
-            path, lambda s: fig.savefig(s, format="png", dpi=100, bbox_inches="tight"), binary=True
-        )
-    finally:
-        fig.clear()

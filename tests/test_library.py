@@ -183,6 +183,26 @@ def test_a_case_with_stability_has_its_spectral_radius(serial):
     assert 0 < row["stability_time"] < row["wall_time"]
 
 
+def test_a_case_walks_in_mujoco_when_asked():
+    """With ``mujoco``, a solved case's gait walks in MuJoCo (the independent simulator) on its
+    URDF: the 6-year-old's free step walks there at the rigid period (within 3 %); its Very Fast
+    step solves and is contact-valid on the rigid model, but in MuJoCo its feet leave the
+    ground after its first step (it runs), which the row says."""
+    free, fast = plan_cases(ages=(6,), speeds=("Free", "Very Fast"), mujoco=3.0)
+    assert free["mujoco"] == {"duration": 3.0, "ground_friction": 0.6}
+    walked = run_case(free)["row"]
+    assert walked["status"] == "ok" and walked["mujoco_outcome"] == "completed"
+    assert walked["mujoco_reason"] is None and walked["mujoco_steps"] >= 5
+    assert walked["mujoco_step_period"] == pytest.approx(walked["step_period"], rel=0.03)
+    assert abs(walked["mujoco_period_change"]) < 0.03
+    assert 0 < walked["mujoco_time"] < walked["wall_time"]
+    runs = run_case(fast)["row"]
+    assert runs["status"] == "ok" and runs["contact_valid"]
+    assert runs["mujoco_outcome"] == "stance_liftoff" and runs["mujoco_steps"] <= 2
+    assert "no foot on the ground" in runs["mujoco_reason"]
+    assert run_case(plan_cases(ages=(6,), speeds=("Free",))[0])["row"]["mujoco_outcome"] is None
+
+
 # -- warm starts ---------------------------------------------------------------------------------
 def test_a_warm_started_case_gives_its_cold_gait(serial):
     """Each chunk's first case is solved cold, the next from it; the warm start converges to
@@ -367,6 +387,8 @@ def test_the_key_follows_the_inputs():
     changed = [
         key(option_sets=({"name": "default", "nodes": 20},)),
         key(stability=True),
+        key(mujoco=5.0),
+        key(mujoco=10.0),
         key(snap_to_hole=False),
         key(option_sets=({"name": "default", "foot": "point"},)),
         key(option_sets=(point,)),
@@ -374,7 +396,8 @@ def test_the_key_follows_the_inputs():
         plan_cases(ages=(8.5,), speeds=("Free",))[0]["key"],
         plan_cases(ages=(8,), speeds=("Fast",))[0]["key"],
     ]
-    assert len({key(), *changed}) == 9
+    assert len({key(), *changed}) == 11
+    assert key(mujoco=None) == key()  # no walk adds nothing: older keys stand
     # the mode's own foot, named or not, is the same input; point feet add nothing to the
     # inputs, so that the keys of libraries made before device mode was the default stand
     assert key(option_sets=({"name": "d", "mode": "device", "foot": "rocker"},)) == key()
@@ -468,6 +491,8 @@ def test_a_library_in_use_is_refused(serial):
         ({"option_sets": ({"name": "a", "nodes": 2},)}, OutOfRangeError),
         ({"option_sets": ({"name": "a", "foot": "flat"},)}, InvalidInputError),
         ({"workers": 0}, InvalidInputError),
+        ({"mujoco": 0.0}, OutOfRangeError),
+        ({"mujoco": "5 s"}, InvalidInputError),
         ({"worker": 2}, InvalidInputError),
         ({"children": ({"height": 1.3, "mass": 29, "weight": 29},)}, InvalidInputError),
         ({"children": ({"height": 1.3},)}, InvalidInputError),
@@ -532,6 +557,10 @@ def test_the_command_line(tmp_path, capsys):
     (tmp_path / "kids.csv").write_text("id,height,mass\nheavy,1.3,-5\n")
     assert main([*argv, "-q"]) == 2 and "mass = -5 kg" in capsys.readouterr().err
     assert main(["library", str(tmp_path / "lib2"), "--speeds", "Jog", "-q"]) == 2
+    capsys.readouterr()
+    assert main(["library", str(tmp_path / "lib2"), "--mujoco", "0", "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "pedexo library: error: mujoco = 0 s is outside the allowed range (0, 600] s"
     argv = ["library", str(tmp_path / "all"), "--ages", "8", "--max-iter", "1", "--workers", "1"]
     assert main([*argv, "--speeds", "all", "--no-figure", "-q", "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["options"]["speeds"] == list(pedexo.SPEEDS)
