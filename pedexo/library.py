@@ -19,16 +19,16 @@ in MuJoCo for that long (≈ 0.3 s per simulated second). The folder holds:
 
 **Resuming.** A case's key is the SHA-256 of its inputs (the child's values and frame settings,
 the speed group, the whole resolved options, the stability and MuJoCo settings) and the pedexo
-version. A
-case whose record has its key (and, if solved, a gait file with the recorded SHA-256) is reused:
-running :func:`library` again on the folder after an interruption, or with more children,
-computes only what is missing. A solver failure (``failed``) or a bad child (``invalid``) is a
-result and is reused too (``retry_failed=True`` runs them again; ``pedexo library`` refuses a
-bad child of ``--children`` before any file, :func:`~pedexo.library_index.check_children`); an
-``error`` (an unexpected exception, a worker that died) is not. Every file is written through a
-temporary file and a rename (:mod:`pedexo._files`). A folder that holds other files is
-refused, and so is a second run on a folder in use (a ``.lock``, removed when the run ends). A
-Dask scheduler is reached before the folder is made (an unreachable one: a one-line error).
+version. A case whose record has its key (and, if solved, a gait file with the recorded SHA-256)
+is reused: running :func:`library` again on the folder after an interruption, or with more
+children, computes only what is missing. A solver failure (``failed``) or a bad child
+(``invalid``) is a result and is reused too (``retry_failed=True`` runs them again;
+``pedexo library`` refuses a bad child of ``--children`` before any file,
+:func:`~pedexo.library_index.check_children`); an ``error`` (an unexpected exception, a worker
+that died) is not. Every file is written through a temporary file and a rename
+(:mod:`pedexo._files`). A folder that holds other files is refused, and so is a second run on a
+folder in use (a ``.lock``, removed when the run ends). A Dask scheduler is reached before the
+folder is made (an unreachable one: a one-line error).
 
 **Engines** (:mod:`pedexo.library_engines`). ``workers=1``: serial, in this process. By
 default a local process pool (joblib's loky) of ``workers`` processes (default: every CPU of

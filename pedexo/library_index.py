@@ -4,13 +4,13 @@ row and the columns of ``index.csv`` (the population figure: :mod:`pedexo.librar
 A case's checks beyond the optimizer's are optional: the Poincaré analysis of its closed loop
 (``stability``) and a walk of its gait in MuJoCo on the same URDF (``mujoco``: the duration),
 the independent simulator with compliant, one-sided, frictional contacts. A gait that solves
-can still fail there (the 6-year-old's Very Fast step leaves the ground after two steps: it
-runs), so a clinic that picks gaits from the index can ask for it.
+can still fail there (the 6-year-old's Very Fast step leaves the ground after its first step:
+it runs), so a clinic that picks gaits from the index can ask for it.
 
 A case is a small dict (the child's values, the frame settings, the speed group, the resolved
-:class:`~pedexo.GaitOptions`, the stability settings, the pedexo version, and its names), so
-that it travels cheaply to any worker; :func:`run_case` turns it into the case's index row and
-the text of its gait file, and never raises for a failed case.
+:class:`~pedexo.GaitOptions`, the stability and MuJoCo settings, the pedexo version, and its
+names), so that it travels cheaply to any worker; :func:`run_case` turns it into the case's
+index row and the text of its gait file, and never raises for a failed case.
 """
 
 from __future__ import annotations

@@ -171,10 +171,11 @@ class TwoDomainController:
         if not self._lifted and self._fade is None:
             return u
         s = self.single.phase(q, dq)[0]
-        if self._lifted:  # the first state after the lift-off
+        fade = self._fade
+        if fade is None:  # the first state after the lift-off
             self._lifted = False
-            self._fade = (s, u - self.single.feedforward(s))
-        s0, u_pd = self._fade  # type: ignore[misc]
+            fade = self._fade = (s, u - self.single.feedforward(s))
+        s0, u_pd = fade
         sigma = (s - s0) / self.liftoff_window
         if sigma >= 1.0:
             self._fade = None
