@@ -25,7 +25,11 @@ from .events import Event
 from .integrators import OutcomeError
 from .options import SimOptions
 
-__all__ = ["ClosedLoop"]
+__all__ = ["EDGE_TOLERANCE", "ClosedLoop"]
+
+EDGE_TOLERANCE = 1e-6
+"""[rad] of shank pitch: a stance rocker this close to its sole's toe or heel stands on that
+edge (for the failure's detail)."""
 
 
 class ClosedLoop:
@@ -156,7 +160,8 @@ class ClosedLoop:
         dyn.acceleration(self.torque(x, theta, theta_dot))
         fx, fz = dyn.contact_force()
         if event == Event.NORMAL:
-            return "ground_pulls", f"the ground pulls: stance normal force {fz:.2f} N"
+            detail = f"the ground pulls: stance normal force {fz:.2f} N"
+            return "ground_pulls", detail + self._on_an_edge(x)
         if event == Event.FRICTION:
             return "stance_slip", (
                 f"stance foot slips, |F_T|/F_N = {abs(fx) / max(fz, 1e-12):.2f} > "
@@ -169,6 +174,21 @@ class ClosedLoop:
             )
         eh, ev = dyn.swing_foot()
         return "scuffing", f"swing foot at height {ev * 1e3:.2f} mm, {eh * 1e3:.1f} mm ahead"
+
+    def _on_an_edge(self, x: np.ndarray) -> str:
+        """What a rocker's stance foot does where the ground would pull it: standing on its
+        toe's or heel's edge (:mod:`pedexo.simulation.sole`), it pivots there in the rigid
+        model, and a pivot that needs a pull is the foot lifting off from that edge."""
+        heel, toe = self.model.sole_pitch_range  # ±inf: point feet, or no sole
+        phi = float(self.model.stance_pitch_gradient @ x[:5])
+        # the force jumps at the edge, so the event's root lies on it, on either side
+        if phi >= toe - EDGE_TOLERANCE:
+            edge = "toe"
+        elif phi <= heel + EDGE_TOLERANCE:
+            edge = "heel"
+        else:
+            return ""
+        return f", on its {edge}'s edge: the stance foot lifts off from its {edge}"
 
     def swing_foot(self, x: np.ndarray) -> tuple[float, float]:
         """(E_h, E_v) [m] of the state x."""

@@ -13,7 +13,11 @@ import pytest
 import pedexo
 from pedexo.dynamics.rocker import sole_extent
 from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
+from pedexo.simulation.closed_loop import EDGE_TOLERANCE, ClosedLoop
+from pedexo.simulation.controllers import FeedforwardPD
 from pedexo.simulation.double_support import simulate_double_support
+from pedexo.simulation.events import Event
+from pedexo.simulation.options import SimOptions
 from pedexo.simulation.sole import HEEL, ROLLING, TOE, contact_along_sole, sole_contact_mode
 
 
@@ -77,6 +81,31 @@ def test_the_sole_rows_hold_the_contact_on_the_arc():
     pivot = np.flatnonzero(fast == HEEL)
     assert len(pivot) >= 2 and np.all(pivot == np.arange(len(pivot)))  # from the landing on
     assert not np.any(fast == TOE)
+
+
+def test_a_pull_on_an_edge_is_named_a_lift_off_from_it():
+    """Where the ground would have to pull a stance rocker that stands on its toe's or heel's
+    edge (the rigid foot pivots there), the failure says that the foot lifts off from that
+    edge; on the arc it is the plain pull."""
+    gait = device_gait("Free", False)
+    model = gait.model
+    loop = ClosedLoop(model, FeedforwardPD(gait), SimOptions())
+    k = model.stance_pitch_gradient
+    j = int(np.argmax(np.abs(k)))
+    heel, toe = model.sole_pitch_range
+    x = np.concatenate([gait.q[40], gait.dq[40]])
+    for pitch, words in (
+        (toe, "on its toe's edge: the stance foot lifts off from its toe"),
+        (toe - 0.5 * EDGE_TOLERANCE, "from its toe"),
+        (toe + 0.01, "from its toe"),
+        (heel - 0.01, "on its heel's edge: the stance foot lifts off from its heel"),
+        (0.5 * (heel + toe), None),
+    ):
+        y = x.copy()
+        y[j] += (pitch - float(k @ x[:5])) / k[j]
+        outcome, detail = loop.failure_detail(Event.NORMAL, y)
+        assert outcome == "ground_pulls" and detail.startswith("the ground pulls: stance normal")
+        assert (words in detail) if words else ("edge" not in detail), detail
 
 
 def test_on_the_arc_the_pivoting_and_the_held_gaits_are_one():
