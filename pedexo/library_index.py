@@ -291,11 +291,14 @@ DEFAULT_OPTION_SET: dict[str, Any] = {"name": DEFAULT_MODE, "mode": DEFAULT_MODE
 """The option set of a library that names none: device mode (:data:`pedexo.gait.MODES`)."""
 
 LIBRARY_MAX_ITER = 150
-"""IPOPT's iteration budget of a library case whose option set names no ``max_iter`` (one
-``pedexo optimize`` keeps GaitOptions' 500). In the library of ages 6-11 x the five speed groups
-every case that solves needs at most 100 iterations in device mode (31 on point feet, 38 in
-paper mode); the 11 device cases that fail there (the fast groups) fail the same at 150 as at
-500, in 2-8 s instead of 10-66 s each, so the library takes 29 s on 2 cores instead of 172 s."""
+"""IPOPT's iteration budget of each solve of a library case whose option set names no
+``max_iter`` (one ``pedexo optimize`` keeps GaitOptions' 500). In the library of ages 6-11 x the
+five speed groups in device mode, 25 cases solve, in up to 209 iterations over
+:meth:`~pedexo.gait.GaitProblem.solve`'s stages (the 8-year-old's Fast step: its pivoting solve
+from the endless arc's gait stops at the budget, the one from the reference converges); the 5
+that fail (Very Fast, ages 7-11) take 3.7-4.6 s each, and fail at 500 too (the 8-year-old's
+after 1032 iterations). On point feet every case needs at most 31 iterations, 38 in paper
+mode."""
 
 
 def resolve_option_set(option_set: Mapping[str, Any]) -> tuple[str, GaitOptions]:
