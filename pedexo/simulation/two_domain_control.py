@@ -152,7 +152,7 @@ class TwoDomainController:
         self.double_support = False
         self._path = _double_support_path(self.model, gait)
         self._lifted = False  # a lift-off reported, its PD torque not yet taken
-        self._fade: tuple[float, np.ndarray] | None = None  # (s₀, u_PD(s₀)) while it fades
+        self._fade: tuple[float, np.ndarray] | None = None  # (s₀, u_PD(s₀)) of the last lift-off
 
     def on_contact(self, double_support: bool) -> None:
         """The simulator's (or the foot switches') report: both feet are on the ground."""
@@ -176,9 +176,10 @@ class TwoDomainController:
             self._lifted = False
             fade = self._fade = (s, u - self.single.feedforward(s))
         s0, u_pd = fade
+        # kept to the next double support, so that the law stays a function of the state:
+        # an integrator's trial state past the window must not change a later one's torque
         sigma = (s - s0) / self.liftoff_window
         if sigma >= 1.0:
-            self._fade = None
             return u
         sigma = max(sigma, 0.0)
         return u - (1.0 - sigma * sigma * (3.0 - 2.0 * sigma)) * u_pd
