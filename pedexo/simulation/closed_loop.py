@@ -24,12 +24,9 @@ from .controllers import Controller, PhaseController
 from .events import Event
 from .integrators import OutcomeError
 from .options import SimOptions
+from .sole import EDGE_TOLERANCE, ROLLING, TOE, sole_contact_mode
 
-__all__ = ["EDGE_TOLERANCE", "ClosedLoop"]
-
-EDGE_TOLERANCE = 1e-6
-"""[rad] of shank pitch: a stance rocker this close to its sole's toe or heel stands on that
-edge (for the failure's detail)."""
+__all__ = ["ClosedLoop"]
 
 
 class ClosedLoop:
@@ -179,15 +176,10 @@ class ClosedLoop:
         """What a rocker's stance foot does where the ground would pull it: standing on its
         toe's or heel's edge (:mod:`pedexo.simulation.sole`), it pivots there in the rigid
         model, and a pivot that needs a pull is the foot lifting off from that edge."""
-        heel, toe = self.model.sole_pitch_range  # ±inf: point feet, or no sole
-        phi = float(self.model.stance_pitch_gradient @ x[:5])
-        # the force jumps at the edge, so the event's root lies on it, on either side
-        if phi >= toe - EDGE_TOLERANCE:
-            edge = "toe"
-        elif phi <= heel + EDGE_TOLERANCE:
-            edge = "heel"
-        else:
+        mode = sole_contact_mode(self.model, x[:5], tolerance=EDGE_TOLERANCE)[0]
+        if mode == ROLLING:
             return ""
+        edge = "toe" if mode == TOE else "heel"
         return f", on its {edge}'s edge: the stance foot lifts off from its {edge}"
 
     def swing_foot(self, x: np.ndarray) -> tuple[float, float]:

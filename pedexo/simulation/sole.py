@@ -17,11 +17,16 @@ import numpy as np
 
 from ..dynamics import BipedModel
 
-__all__ = ["HEEL", "ROLLING", "TOE", "contact_along_sole", "sole_contact_mode"]
+__all__ = ["EDGE_TOLERANCE", "HEEL", "ROLLING", "TOE", "contact_along_sole", "sole_contact_mode"]
 
 HEEL, ROLLING, TOE = -1, 0, 1
 """The values of :func:`sole_contact_mode`: on the heel's edge, rolling on the arc, on the toe's
 edge."""
+
+EDGE_TOLERANCE = 1e-6
+"""[rad] of shank pitch: within this of its sole's toe or heel a rocker stands on that edge, for
+a state an event's root finder put there (the contact force jumps at the edge, so the root lies
+on it, on either side)."""
 
 
 def _pitch(model: BipedModel, q: np.ndarray, pitch_gradient: np.ndarray | None) -> np.ndarray:
@@ -41,11 +46,17 @@ def contact_along_sole(
 
 
 def sole_contact_mode(
-    model: BipedModel, q: np.ndarray, pitch_gradient: np.ndarray | None = None
+    model: BipedModel,
+    q: np.ndarray,
+    pitch_gradient: np.ndarray | None = None,
+    *,
+    tolerance: float = 0.0,
 ) -> np.ndarray:
     """:data:`HEEL`, :data:`ROLLING` or :data:`TOE` (N,) per configuration ``q`` (N, 5): how the
-    foot of ``pitch_gradient`` (default the stance leg's) stands; all :data:`ROLLING` for
-    point feet or a URDF without a sole."""
+    foot of ``pitch_gradient`` (default the stance leg's) stands, an edge counting from
+    ``tolerance`` [rad] before it (e.g. :data:`EDGE_TOLERANCE`); all :data:`ROLLING` for point
+    feet or a URDF without a sole."""
     heel, toe = model.sole_pitch_range
     phi = _pitch(model, q, pitch_gradient)
-    return np.where(phi > toe, TOE, np.where(phi < heel, HEEL, ROLLING)).astype(int)
+    on_toe, on_heel = phi > toe - tolerance, phi < heel + tolerance
+    return np.where(on_toe, TOE, np.where(on_heel, HEEL, ROLLING)).astype(int)

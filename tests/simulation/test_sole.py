@@ -13,12 +13,19 @@ import pytest
 import pedexo
 from pedexo.dynamics.rocker import sole_extent
 from pedexo.gait.double_support import DoubleSupportOptions, optimize_multidomain_gait
-from pedexo.simulation.closed_loop import EDGE_TOLERANCE, ClosedLoop
+from pedexo.simulation.closed_loop import ClosedLoop
 from pedexo.simulation.controllers import FeedforwardPD
 from pedexo.simulation.double_support import simulate_double_support
 from pedexo.simulation.events import Event
 from pedexo.simulation.options import SimOptions
-from pedexo.simulation.sole import HEEL, ROLLING, TOE, contact_along_sole, sole_contact_mode
+from pedexo.simulation.sole import (
+    EDGE_TOLERANCE,
+    HEEL,
+    ROLLING,
+    TOE,
+    contact_along_sole,
+    sole_contact_mode,
+)
 
 
 @functools.cache
