@@ -448,14 +448,18 @@ class BipedModel:
         J = self._pin.getFrameJacobian(self.model, self.data, frame, self._lwa)[_XZ]
         return J if self._identity else J[:, self._order]
 
+    def _stance_foot_position(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(stance foot's frame position (3,), q as floats) after the placements alone at the
+        hip-origin configuration of q (no Jacobians)."""
+        self._qz[self._qcols] = np.asarray(q, dtype=float)
+        self._pin.forwardKinematics(self.model, self.data, self._qz)
+        foot = self._pin.updateFramePlacement(self.model, self.data, self._stance_foot)
+        return foot.translation, self._qz[self._qcols]
+
     def swing_foot(self, q: np.ndarray) -> np.ndarray:
         """Swing-foot position E(q) = (E_h, E_v) [m] relative to the stance foot."""
-        pin, model, data = self._pin, self.model, self.data
-        self._qz[self._qcols] = np.asarray(q, dtype=float)
-        pin.forwardKinematics(model, data, self._qz)
-        p = pin.updateFramePlacement(model, data, self._swing_foot).translation
-        foot = pin.updateFramePlacement(model, data, self._stance_foot).translation
-        q = self._qz[self._qcols]
+        foot, q = self._stance_foot_position(q)
+        p = self._pin.updateFramePlacement(self.model, self.data, self._swing_foot).translation
         if not self.foot_radius:
             return np.array([p[0] - foot[0], p[2] - foot[2]])
         o_stance = self.foot_offset(q, self.stance_pitch_gradient)[0]
@@ -487,8 +491,12 @@ class BipedModel:
         return hip, Jphi[:2] @ np.asarray(dq, dtype=float)
 
     def phase_variable(self, q: np.ndarray) -> float:
-        """θ = c q_e: horizontal hip position relative to the stance foot [m] (Section 5)."""
-        return float(self.extended(q)[0])
+        """θ = c q_e: horizontal hip position relative to the stance foot [m] (Section 5);
+        :meth:`extended`'s first entry, from the placements alone (no Jacobians)."""
+        foot, q = self._stance_foot_position(q)
+        if not self.foot_radius:
+            return float(-foot[0])
+        return float(self.foot_offset(q, self.stance_pitch_gradient)[0][0] - foot[0])
 
     def phase_gradient(self, q: np.ndarray) -> np.ndarray:
         """∂θ/∂q (5,) [m/rad]."""

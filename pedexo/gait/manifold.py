@@ -96,7 +96,12 @@ class Manifold:
     def __call__(self, s: float | np.ndarray) -> np.ndarray:
         """h(s) (..., 4) [rad] for a phase or an array of phases."""
         s = np.asarray(s, dtype=float)
-        return np.array([self.evaluate(v)[0] for v in s.ravel()]).reshape(*s.shape, 4)
+        flat = s.ravel()
+        i = np.searchsorted(self.knots, flat, side="right")  # bisect_right, as in locate
+        d = flat - self.knots[np.maximum(i - 1, 0)]
+        powers = d[:, None] ** np.arange(self.order, -1, -1)  # (d^k, ..., d, 1)
+        h = np.einsum("nk,nkj->nj", powers, self.coefficients[i])
+        return h.reshape(*s.shape, 4)
 
 
 def manifold_curvature(gait: Gait, slopes: np.ndarray) -> np.ndarray:

@@ -100,7 +100,7 @@ class SimulationMetrics:
         low, high = gait.phase_range
         theta = np.array([gait.model.phase_variable(q) for q in self.q])
         s = (theta - low) / (high - low)
-        return np.array([man.evaluate(v)[0] for v in s]).reshape(-1, 4)
+        return man(s)
 
     def joint_ranges(self) -> np.ndarray:
         """Range of each actuated joint over the gait's step (4,) [deg] (percent base)."""

@@ -118,6 +118,12 @@ def test_manifold_cubic_is_the_gaits_and_smooth_is_c2(gait):
         np.abs(cubic.evaluate(v - eps)[2] - cubic.evaluate(v + eps)[2]).max() for v in gait.s[1:-1]
     ]
     assert max(jumps) > 1e-2  # the cubic is only C¹: the smooth version is not vacuous
+    # an array of phases (vectorized) gives evaluate's values, on the knots and on the
+    # quadratic extensions past both ends too
+    wide = np.concatenate([np.linspace(-0.1, 1.1, 301), gait.s])
+    for m in (cubic, smooth):
+        np.testing.assert_allclose(m(wide), [m.evaluate(v)[0] for v in wide], rtol=0, atol=1e-14)
+        assert m(wide[:300].reshape(-1, 2)).shape == (150, 2, 4) and m(0.5).shape == (4,)
     # derivatives are consistent with the values (finite differences)
     for m in (cubic, smooth):
         for v in (-0.05, 0.123, 0.5, 0.871, 1.04):
