@@ -134,11 +134,13 @@ def walk_figures(
 
 
 def _normative_figures(comparison: NormativeComparison) -> dict[str, Any]:
-    """Peak moment ratios per joint and the vertical ground force peak [BW] against Schwartz
-    2008 (issue 11's targets: ≤ 1.5× per joint, ≤ 1.4 BW)."""
+    """Peak moment ratios per joint (and of the child's stance ankle under the rigid foot) and
+    the vertical ground force peak [BW] against Schwartz 2008 (issue 11's targets: ≤ 1.5× per
+    joint, ≤ 1.4 BW)."""
     vertical = comparison.row("grf", "vertical")
     return {
         "moment_ratio": [comparison.row("moment", joint).peak_ratio for joint in JOINTS],
+        "ankle_moment_ratio": comparison.row("moment", "stance ankle").peak_ratio,
         "vertical_force_bw": vertical.gait_peak / comparison.weight,
         "normative_vertical_force_bw": vertical.normative_peak / comparison.weight,
     }
@@ -277,6 +279,14 @@ def _section6_rows(
                 "Schwartz 2008 Free x child mass; the feet issue's target <= 1.5",
             )
         )
+    rows.append(
+        row(
+            "peak moment / normative, the child's stance ankle",
+            lambda f: f["normative"]["ankle_moment_ratio"],
+            None,
+            "under the rigid foot (pedexo.dynamics.ankle_moments); its power is 0",
+        )
+    )
     normative_bw = modes[0]["normative"]["normative_vertical_force_bw"] if modes else math.nan
     rows.append(
         row(

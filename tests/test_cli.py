@@ -117,7 +117,8 @@ def test_optimize_writes_a_gait_and_prints_results(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     rows = list(csv.DictReader(table.open(encoding="utf-8")))
-    assert len(rows) == 10 and rows[0]["name"] == "stance hip" and float(rows[0]["mass"]) == 31.6
+    assert len(rows) == 12 and rows[0]["name"] == "stance hip" and float(rows[0]["mass"]) == 31.6
+    assert [r["name"] for r in rows if r["quantity"] == "moment"][-1] == "stance ankle"
     assert figure.read_bytes()[:4] == b"\x89PNG"
     assert "step period (s)" in result.stdout and "0.518" in result.stdout
     assert "objective" in result.stderr and "infeasibility" in result.stderr  # live progress
@@ -203,7 +204,7 @@ def test_normative_prints_the_table_and_writes_the_files(gait_file, tmp_path, ca
     text = capsys.readouterr().out
     assert "stance knee" in text and "N·m/kg" in text and "31.6 kg" in text
     data = json.loads(table.read_text(encoding="utf-8"))
-    assert data["format"] == "pedexo-normative-comparison" and len(data["rows"]) == 10
+    assert data["format"] == "pedexo-normative-comparison" and len(data["rows"]) == 12
     assert figure.read_bytes()[:4] == b"\x89PNG"
     assert main(["normative", str(gait_file), "--mass", "40", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["mass"] == 40.0

@@ -8,13 +8,16 @@
   chain rooted at the stance foot (M, C, G, forward dynamics in one call each; point feet);
 * :mod:`~pedexo.dynamics.casadi_twin`: :class:`BipedCasadi`, the same dynamics as CasADi
   functions for the optimizer, built on :mod:`~pedexo.dynamics.casadi_rbd` (spatial-algebra
-  RNEA/CRBA from the Pinocchio model's data).
+  RNEA/CRBA from the Pinocchio model's data);
+* :mod:`~pedexo.dynamics.ankle`: :func:`ankle_moments`, the moment the child's ankle carries
+  under the rigid foot.
 
 Input: URDF text from :mod:`pedexo.fitting`. Output: a :class:`BipedModel`.
 """
 
 from __future__ import annotations
 
+from .ankle import ankle_moments, knee_to_ankle
 from .biped import BipedModel, Impact
 from .casadi_rbd import CasadiDynamics
 from .casadi_twin import BipedCasadi
@@ -31,6 +34,8 @@ __all__ = [
     "PhaseTorque",
     "PinnedDynamics",
     "StanceRootedModel",
+    "ankle_moments",
+    "knee_to_ankle",
     "point_contacts",
     "sagittal_model",
 ]

@@ -1,10 +1,10 @@
 """A gait's joint moments, powers and ground forces against children's normative gait.
 
 :class:`NormativeOptions` → :func:`compare_to_normative` → :class:`NormativeComparison` (a table,
-CSV or JSON, a figure): the hip and knee moments and powers and the ground force of one
-optimized step beside the mean ± SD of Schwartz et al. 2008 (:mod:`~pedexo.gait.schwartz`),
-scaled to the child's body mass m: moments [N·m/kg] × m, powers [W/kg] × m, ground forces
-[body weights] × m g.
+CSV or JSON, a figure): the hip and knee moments and powers, the moment the child's stance ankle
+carries under the rigid foot, and the ground force of one optimized step beside the mean ± SD
+of Schwartz et al. 2008 (:mod:`~pedexo.gait.schwartz`), scaled to the child's body mass m:
+moments [N·m/kg] × m, powers [W/kg] × m, ground forces [body weights] × m g.
 
 Time
     One step of the pinned model, τ = (t − t₀) / T ∈ [0, 1], is half a gait cycle of each leg
@@ -24,12 +24,13 @@ Signs
     the paper, :mod:`pedexo.conventions`). Schwartz's moments are internal (net muscle) moments,
     extensor-positive at both joints (checked on the data, see its README), so::
 
-        pedexo hip moment  = + Schwartz "Hip Ext/Flexion"
-        pedexo knee moment = − Schwartz "Knee Ext/Flexion"
+        pedexo hip moment   = + Schwartz "Hip Ext/Flexion"
+        pedexo knee moment  = − Schwartz "Knee Ext/Flexion"
+        pedexo ankle moment = + Schwartz "Ankle Dorsi/Plantarflexion" (plantarflexor +)
 
     A power is the torque times its joint's rate, u ω [W], the same in either convention
-    (generation positive), as Schwartz's ``Hip`` and ``Knee`` powers. The ground force is the
-    ground's force on the stance foot, x forward and z up (:attr:`Gait.stance_force`), as
+    (generation positive), as Schwartz's ``Hip``, ``Knee`` and ``Ankle`` powers. The ground force
+    is the ground's force on the stance foot, x forward and z up (:attr:`Gait.stance_force`), as
     Schwartz's ``Anterior/Posterior`` and ``Vertical`` forces on the ipsilateral foot.
 
 Ground forces over the leg's cycle
@@ -40,9 +41,16 @@ Ground forces over the leg's cycle
     not a curve; it is reported beside, and the mean force over a step with it included is
     the model's weight, m_model g (the momentum balance of a periodic step).
 
-Table rows: moments and powers of the stance hip, stance knee, swing hip, swing knee (each over
-its window), ground force vertical and horizontal (whole cycle): peak ratio = max |gait| /
-max |normative mean| over the window; RMS difference of gait / m and the normative mean
+The ankle
+    The model has no ankle joint: its foot is rigid on the shank. The stance ankle's row is the
+    moment the child's ankle would carry to hold a foot against the ground force at the model's
+    contact point (:func:`pedexo.dynamics.ankle_moments`, a massless foot), over the stance
+    window; its power is 0, since a rigid foot holds the ankle's angle (a child's ankle
+    generates its push-off there).
+
+Table rows: moments and powers of the stance hip, stance knee, swing hip, swing knee and stance
+ankle (each over its window), ground force vertical and horizontal (whole cycle): peak ratio =
+max |gait| / max |normative mean| over the window; RMS difference of gait / m and the normative mean
 [N·m/kg, W/kg; body weights for the forces]; the fraction of the window within mean ± 1 SD.
 The normative curves are the 2 % samples joined by straight lines, evaluated at the gait's own
 samples (no resampling of the gait); window means are trapezoids over those samples.
@@ -65,6 +73,7 @@ from .._files import jsonable, write_text_atomic
 from .._lazy import viz
 from .._tables import format_table
 from .._version import __version__
+from ..dynamics import ankle_moments
 from ..errors import InvalidInputError, OutOfRangeError, as_float
 from .gait import Gait
 from .schwartz import check_speed, schwartz_curve
@@ -80,7 +89,8 @@ __all__ = [
 ]
 
 FORMAT = "pedexo-normative-comparison"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""2: the stance ankle's moment and power rows (``docs/formats.md``)."""
 
 _SOURCES: dict[str, tuple[str, str, float]] = {
     # curve key: (table, Schwartz variable, sign into pedexo's convention)
@@ -88,11 +98,14 @@ _SOURCES: dict[str, tuple[str, str, float]] = {
     "moment:knee": ("joint_moments.csv", "Knee Ext/Flexion", -1.0),
     "power:hip": ("joint_powers.csv", "Hip", 1.0),
     "power:knee": ("joint_powers.csv", "Knee", 1.0),
+    "moment:ankle": ("joint_moments.csv", "Ankle Dorsi/Plantarflexion", 1.0),
+    "power:ankle": ("joint_powers.csv", "Ankle", 1.0),
     "grf:vertical": ("ground_reaction_forces.csv", "Vertical", 1.0),
     "grf:horizontal": ("ground_reaction_forces.csv", "Anterior/Posterior", 1.0),
 }
 _UNITS = {"moment": ("N·m", "N·m/kg"), "power": ("W", "W/kg"), "grf": ("N", "BW")}
-_JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee")
+_JOINTS = ("stance hip", "stance knee", "swing hip", "swing knee", "stance ankle")
+"""The joints of the moment and power rows: the four actuated ones, then the child's ankle."""
 _SWING_GRID = 201
 """Points of the ground-force rows' swing window, where the model's leg carries nothing."""
 
@@ -185,7 +198,8 @@ class NormativeComparison:
         rows: the table, moments and powers per joint, then the two ground-force axes.
         traces: per row (key ``"moment:stance hip"``, ...), the curves at the gait's samples.
         normative_cycle: per curve (``"moment:hip"``, ``"moment:knee"``, ``"power:hip"``,
-            ``"power:knee"``, ``"grf:vertical"``, ``"grf:horizontal"``), the 51 samples over
+            ``"power:knee"``, ``"moment:ankle"``, ``"power:ankle"``, ``"grf:vertical"``,
+            ``"grf:horizontal"``), the 51 samples over
             the cycle (3, 51): cycle [-], scaled mean and SD [N·m, W, N], pedexo's signs.
         impact_impulse: the impact's impulse on the new stance foot (x, z) [N·s].
         mean_ground_force: the mean ground force over one step, impact included (x, z) [BW].
@@ -232,6 +246,8 @@ class NormativeComparison:
             f"(normative {vertical.normative_peak / self.weight:.3g} BW)",
             f"step: stance leg {100 * self.cycle_start:g}-{100 * self.cycle_start + 50:g} % of "
             f"its cycle, swing leg the next 50 %; knee moment = -Schwartz's (flexion +)",
+            "stance ankle: the moment the child's ankle carries under the rigid foot "
+            "(plantarflexor +, a massless foot); its power is 0, the rigid foot holds its angle",
             f"impact impulse ({self.impact_impulse[0]:.3g}, {self.impact_impulse[1]:.3g}) N·s; "
             f"mean ground force over a step with it: vertical {fz:.4g} BW, horizontal "
             f"{fx:.2g} BW (the model weighs {self.model_mass:.4g} kg with the exoskeleton)",
@@ -323,10 +339,12 @@ def compare_to_normative(
     c0 = opts.cycle_start
     tau = (gait.t - gait.t[0]) / gait.step_period
     normative = {key: _scaled(key, speed, mass, weight) for key in _SOURCES}
-    power = gait.u * gait.dq[:, 1:]
+    ankle = ankle_moments(model, gait.q, gait.stance_force)[:, None]
+    moment = np.hstack([gait.u, ankle])
+    power = np.hstack([gait.u * gait.dq[:, 1:], np.zeros_like(ankle)])  # the rigid ankle's is 0
     rows: list[NormativeRow] = []
     traces: dict[str, NormativeTrace] = {}
-    for quantity, values in (("moment", gait.u), ("power", power)):
+    for quantity, values in (("moment", moment), ("power", power)):
         for i, name in enumerate(_JOINTS):
             start = c0 + (0.5 if name.startswith("swing") else 0.0)
             curve = normative[f"{quantity}:{name.split()[1]}"]

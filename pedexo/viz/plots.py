@@ -153,8 +153,10 @@ def plot_torques(sim: Simulation, path: str | Path) -> Path:
 
 
 def plot_normative(comparison: NormativeComparison, path: str | Path) -> Path:
-    """The gait's hip and knee moments and powers and its ground force over one leg's gait
-    cycle, against the normative mean ± SD scaled to the child's mass (grey band).
+    """The gait's hip and knee moments and powers, its stance ankle's moment and power (under
+    the rigid foot, :func:`pedexo.dynamics.ankle_moments`; the power is 0) and its ground force
+    over one leg's gait cycle, against the normative mean ± SD scaled to the child's mass (grey
+    band).
 
     The leg is the stance leg over the first half of the step's window and the swing leg over
     the second (the model's step is half a cycle of each, see :mod:`pedexo.gait.normative`);
@@ -168,10 +170,12 @@ def plot_normative(comparison: NormativeComparison, path: str | Path) -> Path:
         ("moment", "knee", "knee moment (N m)"),
         ("power", "hip", "hip power (W)"),
         ("power", "knee", "knee power (W)"),
+        ("moment", "ankle", "ankle moment (N m)"),
+        ("power", "ankle", "ankle power (W)"),
         ("grf", "vertical", "vertical ground force (N)"),
         ("grf", "horizontal", "horizontal ground force (N)"),
     )
-    fig, axes = _figure(3, 2, figsize=(11, 9.5), sharex=True)
+    fig, axes = _figure(4, 2, figsize=(11, 12.5), sharex=True)
     for ax, (quantity, name, label) in zip(axes.flat, panels):
         curve = comparison.normative_cycle[f"{quantity}:{name}"]
         wrapped = np.where(grid > 1.0, grid - 1.0, grid)
@@ -185,7 +189,8 @@ def plot_normative(comparison: NormativeComparison, path: str | Path) -> Path:
             ratios = [comparison.row("grf", name).peak_ratio]
         else:
             ratios = []
-            for role, colour in (("stance", "C0"), ("swing", "C1")):
+            roles = (("stance", "C0"),) if name == "ankle" else (("stance", "C0"), ("swing", "C1"))
+            for role, colour in roles:
                 trace = comparison.traces[f"{quantity}:{role} {name}"]
                 ax.plot(100 * trace.cycle, trace.gait, color=colour, label=f"gait, {role}")
                 ratios.append(comparison.row(quantity, f"{role} {name}").peak_ratio)

@@ -75,6 +75,8 @@ def test_normative_curves_are_the_csv_scaled_to_the_mass_with_pedexos_signs(gait
             ("moment:knee", "joint_moments.csv", "Knee Ext/Flexion", -mass),  # flexion +
             ("power:hip", "joint_powers.csv", "Hip", mass),
             ("power:knee", "joint_powers.csv", "Knee", mass),
+            ("moment:ankle", "joint_moments.csv", "Ankle Dorsi/Plantarflexion", mass),
+            ("power:ankle", "joint_powers.csv", "Ankle", mass),
             ("grf:vertical", "ground_reaction_forces.csv", "Vertical", weight),
             ("grf:horizontal", "ground_reaction_forces.csv", "Anterior/Posterior", weight),
         ):
