@@ -17,7 +17,7 @@ Input: URDF text from :mod:`pedexo.fitting`. Output: a :class:`BipedModel`.
 
 from __future__ import annotations
 
-from .ankle import ankle_moments, knee_to_ankle
+from .ankle import ankle_in_foot, ankle_moments, knee_to_ankle
 from .biped import BipedModel, Impact
 from .casadi_rbd import CasadiDynamics
 from .casadi_twin import BipedCasadi
@@ -34,6 +34,7 @@ __all__ = [
     "PhaseTorque",
     "PinnedDynamics",
     "StanceRootedModel",
+    "ankle_in_foot",
     "ankle_moments",
     "knee_to_ankle",
     "point_contacts",

@@ -30,7 +30,7 @@ import pinocchio as pin
 from ..fitting.config import child_config
 from .biped import BipedModel
 
-__all__ = ["ankle_moments", "knee_to_ankle"]
+__all__ = ["ankle_in_foot", "ankle_moments", "knee_to_ankle"]
 
 
 def knee_to_ankle(model: BipedModel) -> float:
@@ -42,6 +42,14 @@ def knee_to_ankle(model: BipedModel) -> float:
     return cfg["knee_to_ankle_fraction"] / cfg["segments"]["shank"]["length_fraction"] * shank
 
 
+def ankle_in_foot(model: BipedModel) -> tuple[float, float]:
+    """The ankle (x, z) [m] in the stance foot's frame (the rocker's arc centre, or the point
+    foot), which is the shank's turned by nothing: the ankle on the shank's axis minus the
+    frame's place on the shank."""
+    foot = model.model.frames[model.stance_foot_frame].placement.translation
+    return -float(foot[0]), -knee_to_ankle(model) - float(foot[2])
+
+
 def ankle_moments(model: BipedModel, q: np.ndarray, force: np.ndarray) -> np.ndarray:
     """M_a (n,) [N·m] of the stance foot's ankle (see the module) at pinned configurations
     q (n, 5) [rad] under the ground's force on the stance foot ``force`` (n, 2) (x, z) [N]
@@ -49,15 +57,16 @@ def ankle_moments(model: BipedModel, q: np.ndarray, force: np.ndarray) -> np.nda
     q = np.atleast_2d(np.asarray(q, dtype=float))
     force = np.atleast_2d(np.asarray(force, dtype=float))
     data = model.model.createData()
-    knee = model.model.frames[model.stance_foot_frame].parentJoint
-    ankle_in_shank = np.array([0.0, 0.0, -knee_to_ankle(model)])
+    x, z = ankle_in_foot(model)
+    ankle_in_frame = np.array([x, 0.0, z])
     heel, toe = model.sole_pitch_range
     config = np.empty(model.model.nq)
     out = np.empty(len(q))
     for k, (qk, (fx, fz)) in enumerate(zip(q, force)):
         config[model.pin_index] = model.extended(qk)
         pin.forwardKinematics(model.model, data, config)
-        ankle = data.oMi[knee].act(ankle_in_shank)
+        frame = pin.updateFramePlacement(model.model, data, model.stance_foot_frame)
+        ankle = frame.act(ankle_in_frame)
         phi = float(model.stance_pitch_gradient @ qk)
         contact_x = model.foot_radius * min(max(phi, heel), toe)  # ground origin at 0
         out[k] = (contact_x - ankle[0]) * fz + ankle[2] * fx

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from ..conventions import LEGS, relabel_torques
+from ..dynamics import ankle_in_foot
 from ..fitting import actuator_friction
 from .controllers import Controller
 from .options import SimOptions
@@ -59,7 +60,10 @@ def run_ticks(
     """Walk the :class:`~pedexo.simulation.mujoco_engine.MujocoWalker` ``w`` for
     ``o.duration`` [s] from its current state with ``stance`` on the ground: ``substeps``
     physics steps per control ``period`` [s]; ``leg_length`` [m] scales the fall height and
-    ``peak`` [N·m] is the saturation limit. Returns the run's record."""
+    ``peak`` [N·m] is the saturation limit. Returns the run's record, with ``ankle_moment``
+    (n,) [N·m]: per row, the moment the child's stance ankle carries (plantarflexor +,
+    :mod:`pedexo.dynamics.ankle`) under MuJoCo's contact wrench on the stance foot, averaged
+    as the stance force is."""
     m, d = w.m, w.d
     rec = RunRecord()
     wall = time.perf_counter()
@@ -73,6 +77,9 @@ def run_ticks(
     # the check after every physics step (R cos d: the arc's bottom, d = 0, or an edge)
     radius, (heel, toe) = w.rocker_radius, w.model.sole_pitch_range
     atan2, cos = math.atan2, math.cos
+    ankle_x, ankle_z = ankle_in_foot(w.model)  # a fixed point of either foot's body
+    com, root = d.subtree_com, int(m.body_rootid[body[0]])
+    rec.ankle_moment = []
     s = LEGS.index(stance)
     n_ticks = math.floor(o.duration / period + 1e-9)
     h_min = o.fall_height * leg_length
@@ -90,22 +97,33 @@ def run_ticks(
     u = np.zeros(4)
     # A row's stance force is the mean over the physics steps that follow it until the next
     # row (a force plate's 1 kHz sample): the instantaneous force of a stiff sole chatters.
-    row, fx_sum, fz_sum, n_sum = -1, 0.0, 0.0, 0
+    row, fx_sum, fz_sum, ma_sum, n_sum = -1, 0.0, 0.0, 0.0, 0
+
+    def ankle_moment(b: int) -> float:
+        """The internal ankle moment of foot body b under its contact wrench (cfrc_ext: about
+        the tree's centre of mass c, world axes): −[τ + (c − A) × F]_y about the ankle A."""
+        fx, fz = ext.item(b, 3), ext.item(b, 5)
+        ax = xpos.item(b, 0) + xmat.item(b, 0) * ankle_x + xmat.item(b, 2) * ankle_z
+        az = xpos.item(b, 2) + xmat.item(b, 6) * ankle_x + xmat.item(b, 8) * ankle_z
+        cx, cz = com.item(root, 0), com.item(root, 2)
+        return -(ext.item(b, 1) + (cz - az) * fx - (cx - ax) * fz)
 
     def close_row() -> None:
         if row >= 0 and n_sum:
             rec.force[row] = np.array([fx_sum, fz_sum]) / n_sum
+            rec.ankle_moment[row] = ma_sum / n_sum
 
     def sample(t: float, u_row: np.ndarray) -> None:
-        nonlocal row, fx_sum, fz_sum, n_sum
+        nonlocal row, fx_sum, fz_sum, ma_sum, n_sum
         close_row()
         q, dq = w.pinned_state(LEGS[s])
         rec.t.append(t)
         rec.x.append(np.concatenate([q, dq]))
         rec.u.append(u_row.copy())
-        rec.force.append(w.foot_forces()[LEGS[s]])
+        rec.force.append(w.foot_forces()[LEGS[s]])  # cfrc_ext up to date when in contact
+        rec.ankle_moment.append(ankle_moment(body[s]) if d.ncon else 0.0)
         rec.step.append(step)
-        row, fx_sum, fz_sum, n_sum = len(rec.t) - 1, 0.0, 0.0, 0
+        row, fx_sum, fz_sum, ma_sum, n_sum = len(rec.t) - 1, 0.0, 0.0, 0.0, 0
 
     def fail(t: float, outcome: str, detail: str) -> None:
         rec.outcome, rec.failure_time, rec.detail = outcome, float(t), detail
@@ -137,6 +155,7 @@ def run_ticks(
             if d.ncon:
                 forces_after(m, d)
                 fx, fz = ext.item(body[s], 3), ext.item(body[s], 5)
+                ma_sum += ankle_moment(body[s])
                 con = d.contact
                 down = con.geom[con.dist < 0].ravel().tolist()
                 stance_down, swing_down = geom[s] in down, geom[1 - s] in down
@@ -171,9 +190,9 @@ def run_ticks(
                         close_landing(rec, landing, mu)
                     x_minus = np.concatenate(w.pinned_state(LEGS[s]))
                     close_row()
-                    so_far = rec.force[row]
+                    so_far, so_far_ankle = rec.force[row], rec.ankle_moment[row]
                     sample(t, u)  # the pre-impact row: the force of the tick so far
-                    rec.force[-1] = so_far
+                    rec.force[-1], rec.ankle_moment[-1] = so_far, so_far_ankle
                     s = 1 - s
                     stance_down, swing_down = swing_down, stance_down
                     trailing_fz, trailing_n = 0.0, 0  # the trailing foot is the other now
@@ -238,6 +257,7 @@ def run_ticks(
     rec.free_acceleration = np.full((len(rec.t), 2), np.nan)
     rec.u = np.array(rec.u, dtype=float).reshape(-1, 4)
     rec.force = np.array(rec.force, dtype=float).reshape(-1, 2)
+    rec.ankle_moment = np.array(rec.ankle_moment, dtype=float)
     rec.stats = {
         "physics_steps": round(d.time / TIMESTEP),
         "trailing_contact_times": trailing_times,

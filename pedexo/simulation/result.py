@@ -27,7 +27,7 @@ from .._loading import (
 )
 from .._version import __version__
 from ..conventions import ACTUATED, COORDINATES, LEGS, UNITS
-from ..dynamics import BipedModel
+from ..dynamics import BipedModel, ankle_moments
 from ..errors import PedexoError
 from ..gait import Gait
 from .events import OUTCOMES
@@ -49,7 +49,8 @@ class RunRecord:
 
     Attributes: sample times, states, held torques (or ``None``), step index per sample; the
     impact and push records; the contact episodes; outcome, failure time and detail;
-    integrator statistics. ``u`` and ``force`` are filled at the end (all samples at once).
+    integrator statistics. ``u`` and ``force`` are filled at the end (all samples at once);
+    ``ankle_moment`` per sample by the engines that measure it (MuJoCo), else ``None``.
     """
 
     t: list = field(default_factory=list)
@@ -65,6 +66,7 @@ class RunRecord:
     failure_time: float | None = None
     detail: str = ""
     stats: dict = field(default_factory=dict)
+    ankle_moment: Any = None
 
 
 @dataclass(eq=False)
@@ -100,6 +102,10 @@ class Simulation(SimulationMetrics):
         trailing_force: a two-domain simulation's trailing-foot ground force (N, 2) [N] (x, z;
             0 in single support), ``None`` otherwise
             (:func:`~pedexo.simulation.double_support.simulate_double_support`).
+        stance_ankle_moment: the moment the child's stance ankle carries (N,) [N·m]
+            (plantarflexor +, :mod:`pedexo.dynamics.ankle`) as the engine measured it from its
+            contact forces (a MuJoCo walk), ``None`` otherwise; :meth:`ankle_moments` gives it
+            either way.
     """
 
     t: np.ndarray
@@ -129,6 +135,15 @@ class Simulation(SimulationMetrics):
     gait: Any = None
     model: Any = None
     trailing_force: np.ndarray | None = None
+    stance_ankle_moment: np.ndarray | None = None
+
+    def ankle_moments(self) -> np.ndarray:
+        """The moment the child's stance ankle carries at the samples (N,) [N·m]: the engine's
+        measurement (:attr:`stance_ankle_moment`), or under the stance force at the rigid
+        model's contact point (:func:`pedexo.dynamics.ankle_moments`)."""
+        if self.stance_ankle_moment is not None:
+            return np.asarray(self.stance_ankle_moment, dtype=float)
+        return ankle_moments(self.model, self.q, self.stance_force)
 
     def _repr_html_(self) -> str:
         """The walk playing in a Jupyter cell (a self-contained player; no server stays)."""
@@ -237,6 +252,8 @@ class Simulation(SimulationMetrics):
         arrays["metadata"] = np.array(json.dumps(jsonable(meta), allow_nan=False))
         if self.trailing_force is not None:
             arrays["trailing_force"] = np.asarray(self.trailing_force, dtype=float)
+        if self.stance_ankle_moment is not None:
+            arrays["stance_ankle_moment"] = np.asarray(self.stance_ankle_moment, dtype=float)
         if self.gait is not None:
             arrays["gait_json"] = np.array(json.dumps(jsonable(self.gait.to_dict())))
         if self.model is not None and self.model.urdf is not None:
@@ -265,7 +282,7 @@ class Simulation(SimulationMetrics):
         k = len(np.asarray(require(contents, "impact_times", source)))
         for name, shape in _SHAPES.items():
             full = tuple(n if d == "N" else k if d == "K" else cast(int, d) for d in shape)
-            allow_nan = name == "stance_free_acceleration"
+            allow_nan = name in _UNMEASURED
             value = require(contents, name, source)
             arrays[name] = (
                 np.asarray(value, dtype=float).reshape(full)
@@ -310,6 +327,10 @@ class Simulation(SimulationMetrics):
             arrays["trailing_force"] = float_array(
                 contents["trailing_force"], "trailing_force", source, (n, 2)
             )
+        if "stance_ankle_moment" in contents:
+            arrays["stance_ankle_moment"] = float_array(
+                contents["stance_ankle_moment"], "stance_ankle_moment", source, (n,)
+            )
         return cls(
             **arrays,
             stance_leg=stance,
@@ -343,6 +364,10 @@ _SHAPES: dict[str, tuple[int | str, ...]] = {
     "pre_impact_states": ("K", 10),
     "post_impact_states": ("K", 10),
 }
+
+
+_UNMEASURED = ("stance_free_acceleration", "trailing_foot_velocities")
+"""Arrays that are NaN where the engine does not define them (a MuJoCo walk: both)."""
 
 
 def _read_npz(source: str) -> dict[str, np.ndarray]:
@@ -470,4 +495,5 @@ def build_simulation(
         version=__version__,
         gait=gait,
         model=model,
+        stance_ankle_moment=rec.ankle_moment,
     )

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import pedexo
+from pedexo.dynamics import ankle_moments
 from pedexo.gait import GaitOptions, normative_torque_weights
 from pedexo.gait.budget import normative_peaks
 from pedexo.simulation import simulate
@@ -116,6 +117,20 @@ def test_device_gait_walks_20_steps_in_mujoco():
     assert len(mj.step_periods) >= 20
     assert np.mean(mj.step_lengths[-10:]) == pytest.approx(gait.step_length, rel=0.01)
     assert 1.0 <= np.mean(mj.step_periods[-10:]) / gait.step_period <= 1.10
+    # the child's ankle (pedexo.dynamics.ankle): MuJoCo's contact wrench on the stance foot,
+    # taken about the ankle, is the moment the rigid model's contact point gives at MuJoCo's
+    # states and forces (its sole mesh presses where the arc touches), outside the landings
+    since = mj.t - np.concatenate([[-1.0], mj.impact_times])[mj.step]
+    until = np.concatenate([mj.impact_times, [np.inf]])[mj.step] - mj.t
+    quiet = since > 0.02
+    measured = mj.stance_ankle_moment
+    geometric = ankle_moments(gait.model, mj.q, mj.stance_force)
+    assert np.abs(measured - geometric)[quiet].max() < 1.0
+    assert np.array_equal(mj.ankle_moments(), measured)
+    # and it peaks as the optimized gait's does up to 15 ms before each touchdown (in the last
+    # 15 ms MuJoCo's stance force rises: README, device mode)
+    designed = ankle_moments(gait.model, gait.q, gait.stance_force).max()
+    assert measured[quiet & (until > 0.015)].max() == pytest.approx(designed, rel=0.1)
 
 
 def test_within_every_limit_of_the_actuator_the_8_year_old_still_walks():

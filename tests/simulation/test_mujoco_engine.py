@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import pedexo
+from pedexo.dynamics import ankle_moments
 from pedexo.simulation.mujoco_engine import ContactParameters, MujocoWalker
 from pedexo.simulation.mujoco_loop import debounce_liftoff
 
@@ -94,6 +95,22 @@ def test_default_gait_walks_in_mujoco(age):
     times = np.array(mj.stats["trailing_contact_times"][1:], dtype=float)
     assert len(times) >= len(mj.impact_times) - 1
     assert np.all((times > 0) & (times < 0.02))
+    # the child's ankle under the point foot, from MuJoCo's contact wrench, is the moment of
+    # the stance force at the point foot about the ankle (its contact sphere's radius, 1 mm,
+    # is the lever between the two), outside the landings
+    geometric = ankle_moments(mj.model, mj.q, mj.stance_force)
+    lever = 0.001 * np.abs(mj.stance_force[:, 0]) + 0.002 * np.abs(mj.stance_force[:, 1])
+    assert np.all(np.abs(mj.stance_ankle_moment - geometric)[since > 0.02] <= lever[since > 0.02])
+
+
+def test_the_walks_file_keeps_the_measured_ankle_moment(tmp_path):
+    mj, rigid = walks(8)
+    loaded = pedexo.Simulation.load(mj.save(tmp_path / "walk.npz"))
+    assert np.array_equal(loaded.stance_ankle_moment, mj.stance_ankle_moment)
+    assert rigid.stance_ankle_moment is None  # the rigid engine's comes from the geometry
+    np.testing.assert_array_equal(
+        rigid.ankle_moments(), ankle_moments(rigid.model, rigid.q, rigid.stance_force)
+    )
 
 
 @pytest.mark.parametrize("age", [8, 6, 11])
