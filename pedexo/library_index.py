@@ -46,6 +46,7 @@ from .gait import (
     GaitOptions,
     GaitProblem,
     assistance,
+    compare_to_normative,
     spatiotemporal,
 )
 from .gait.schwartz import check_speed
@@ -168,6 +169,11 @@ def _columns() -> tuple[tuple[str, str, str], ...]:
     what = "the child's remaining peak torque / the child's normative peak moment [-]"
     c += [(f"child_share_{j}", "float", what) for j in ACTUATED]
     c.append(("exo_peak_power", "float", "the exoskeleton's peak |u omega| over the joints [W]"))
+    what = "peak |u| / Schwartz's normative peak moment x the child's mass, its speed group [-]"
+    c += [(f"moment_ratio_{j}", "float", what) for j in ACTUATED]
+    what = "the moment the child's stance ankle carries under the rigid foot / its normative peak"
+    c.append(("moment_ratio_stance_ankle", "float", what))
+    c.append(("vertical_force_child_bw", "float", "peak vertical ground force / the child's m g"))
     c += [(f"contact_{k}", "float", "Gait.contact_margins() (_bw: body weights)") for k in _CONTACT]
     c += [
         ("contact_valid", "bool", "Gait.contact_valid()"),
@@ -466,6 +472,11 @@ def _gait_columns(row: dict[str, Any], gait: Gait) -> None:
         row[f"exo_peak_{j}"] = float(share.exo_peak[i])
         row[f"child_share_{j}"] = float(share.child_ratio[i])
     row["exo_peak_power"] = float(np.max(share.exo_power_peak))
+    normative = compare_to_normative(gait)
+    for j in (*ACTUATED, "stance_ankle"):
+        row[f"moment_ratio_{j}"] = normative.row("moment", j.replace("_", " ")).peak_ratio
+    vertical = normative.row("grf", "vertical")
+    row["vertical_force_child_bw"] = vertical.gait_peak / normative.weight
     row.update({f"contact_{k}": float(v) for k, v in gait.contact_margins().items()})
     row["contact_valid"] = bool(gait.contact_valid())
 

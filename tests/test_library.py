@@ -23,6 +23,7 @@ import pytest
 
 import pedexo
 import pedexo.library as library_module
+from pedexo.conventions import ACTUATED, ACTUATED_LABELS
 from pedexo.errors import InvalidInputError, OutOfRangeError, PedexoError
 from pedexo.gait import Gait
 from pedexo.library import Library, LibraryOptions, library
@@ -148,6 +149,15 @@ def test_the_gait_files_are_gait_save_files(serial, tmp_path):
     assert gait.child["age"] == 8 and gait.options["speed"] == "Free"
     assert gait.save(tmp_path / "again.json").read_bytes() == path.read_bytes()
     assert gait.step_period == serial.row("age8_free_device")["step_period"]
+    # the issue 11 targets per case: the moments and the vertical force against Schwartz's
+    row, normative = serial.row("age8_free_device"), pedexo.compare_to_normative(gait)
+    peaks = np.abs(gait.u).max(axis=0) / np.array(
+        [normative.row("moment", name).normative_peak for name in ACTUATED_LABELS]
+    )
+    assert [row[f"moment_ratio_{j}"] for j in ACTUATED] == pytest.approx(peaks, rel=1e-12)
+    assert 0.8 < row["moment_ratio_stance_ankle"] < 1.5
+    weight = gait.child["mass"] * gait.model.g
+    assert row["vertical_force_child_bw"] == pytest.approx(gait.stance_force[:, 1].max() / weight)
 
 
 def test_the_library_loads_and_draws_its_figure(serial):

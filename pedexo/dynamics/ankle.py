@@ -44,8 +44,8 @@ def knee_to_ankle(model: BipedModel) -> float:
 
 def ankle_in_foot(model: BipedModel) -> tuple[float, float]:
     """The ankle (x, z) [m] in the stance foot's frame (the rocker's arc centre, or the point
-    foot), which is the shank's turned by nothing: the ankle on the shank's axis minus the
-    frame's place on the shank."""
+    foot; its axes are the shank's): the ankle on the shank's axis, less the frame's offset
+    from the knee."""
     foot = model.model.frames[model.stance_foot_frame].placement.translation
     return -float(foot[0]), -knee_to_ankle(model) - float(foot[2])
 
