@@ -125,16 +125,17 @@ def assistance_share(
         limit = np.minimum(limit, b.power / np.maximum(np.abs(omega), 1e-9))
     exo = np.clip(exo, -limit, limit)
     period = t[-1] - t[0]
-    rms = np.zeros(2)
+
+    def cycle_rms(i: int) -> float:  # a motor: stance joint one step, swing joint the next
+        squares = trapezoid(exo[:, i] ** 2, t) + trapezoid(exo[:, i + 2] ** 2, t)
+        return float(np.sqrt(squares / (2 * period)))
+
     if b.continuous is not None:
-        for i in (0, 1):  # a motor: stance joint one step, swing joint the next
-            ms = (trapezoid(exo[:, i] ** 2, t) + trapezoid(exo[:, i + 2] ** 2, t)) / (2 * period)
-            scale = min(1.0, b.continuous / np.sqrt(ms)) if ms > 0 else 1.0
-            exo[:, [i, i + 2]] *= scale
-    for i in (0, 1):
-        rms[i] = np.sqrt(
-            (trapezoid(exo[:, i] ** 2, t) + trapezoid(exo[:, i + 2] ** 2, t)) / (2 * period)
-        )
+        for i in (0, 1):
+            motor = cycle_rms(i)
+            if motor > b.continuous:
+                exo[:, [i, i + 2]] *= b.continuous / motor
+    rms = np.array([cycle_rms(i) for i in (0, 1)])
     return {"exo": exo, "child": u - exo, "exo_power": exo * omega, "exo_cycle_rms": rms}
 
 
