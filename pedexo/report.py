@@ -227,17 +227,14 @@ def assistance_rows(share: Assistance) -> list[list[object]]:
         )
     for i, name in enumerate(JOINTS):
         note = f"{share.child_peak[i]:.3g} N m of the normative {share.normative_peak[i]:.3g}"
-        if share.child_capacity is not None:
-            capacity = share.child_capacity
-            short = share.shortfall[i]
-            note += (
-                f"; SHORT by {short:.3g} N m of the capacity {capacity:g}"
-                if short > 0
-                else f"; within the capacity {capacity:g}"
-            )
+        note += _capacity_note(share.shortfall[i], share.child_capacity)
         rows.append(
             [f"child supplies, {name}: peak / normative", float(share.child_ratio[i]), None, note]
         )
+    note = f"{share.ankle_peak:.3g} N m of the normative {share.ankle_normative_peak:.3g}"
+    note += "; the rigid foot's ankle, no exoskeleton motor"
+    note += _capacity_note(share.ankle_shortfall, share.child_capacity)
+    rows.append(["child supplies, stance ankle: peak / normative", share.ankle_ratio, None, note])
     rms = share.exo_cycle_rms
     continuous = f"continuous {b.continuous:g}" if b.continuous is not None else ""
     rows.append(
@@ -259,6 +256,15 @@ def assistance_rows(share: Assistance) -> list[list[object]]:
         ]
     )
     return rows
+
+
+def _capacity_note(short: float, capacity: float | None) -> str:
+    """ "; SHORT by … N m of the capacity c" or "; within the capacity c" (nothing unset)."""
+    if capacity is None:
+        return ""
+    if short > 0:
+        return f"; SHORT by {short:.3g} N m of the capacity {capacity:g}"
+    return f"; within the capacity {capacity:g}"
 
 
 def _bound_note(value: float, low: float, high: float) -> str:

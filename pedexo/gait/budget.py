@@ -14,7 +14,10 @@ rating); the child supplies the rest, reported against the child's normative mom
 of the leg's own cycle, swing = the second half). :func:`assistance` applies it to a
 :class:`~pedexo.gait.Gait` and reports, per joint, what the exoskeleton supplies and what remains
 for the child against the child's normative moment (:class:`Assistance`), with the shortfall
-when the clinician has set how much the child can contribute (``child_capacity``).
+when the clinician has set how much the child can contribute (``child_capacity``). The child's
+stance ankle is the child's alone (the exoskeleton drives no ankle): its peak moment under the
+rigid foot (:func:`pedexo.dynamics.ankle_moments`) is reported against Schwartz's stance peak
+(plantarflexor), with its own shortfall.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import numpy as np
 from scipy.integrate import trapezoid
 
 from ..conventions import ACTUATED
+from ..dynamics import ankle_moments
 from ..errors import InvalidInputError, OutOfRangeError
 from ..fitting import actuator
 from .schwartz import check_speed, schwartz_curve
@@ -42,6 +46,7 @@ __all__ = [
     "assistance_share",
     "check_share_inputs",
     "motor_mean_squares",
+    "normative_ankle_peak",
     "normative_moments",
     "normative_peaks",
     "normative_torque_weights",
@@ -92,6 +97,13 @@ def normative_peaks(speed: str = "Free") -> np.ndarray:
     swing knee (:func:`normative_moments`); × the child's mass for N·m."""
     peaks = normative_moments(speed)
     return np.array([peaks[joint]["peak"] for joint in ACTUATED])
+
+
+def normative_ankle_peak(speed: str = "Free") -> float:
+    """Schwartz's normative peak ankle moment over stance, cycle [0, 0.5] [N·m/kg] (the
+    plantarflexor push-off peak, 1.23 N·m/kg at 48 % of the cycle at free speed)."""
+    curve = schwartz_curve("joint_moments.csv", "Ankle Dorsi/Plantarflexion", speed)
+    return float(np.max(np.abs(curve.mean[curve.cycle <= 0.5])))
 
 
 def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, float]:
@@ -157,6 +169,8 @@ class Assistance:
         child_peak: peak |u − u_exo|, the child's share [N·m].
         normative_peak: the child's normative peak moments, N·m/kg × mass [N·m].
         joint_speed_peak: peak |ω| [rad/s], against the motors' no-load speed.
+        ankle_peak: peak |moment| of the child's stance ankle under the rigid foot, all the
+            child's [N·m]; ankle_normative_peak: its normative stance peak × mass [N·m].
     """
 
     fraction: float
@@ -171,6 +185,21 @@ class Assistance:
     child_peak: np.ndarray
     normative_peak: np.ndarray
     joint_speed_peak: np.ndarray
+    ankle_peak: float
+    ankle_normative_peak: float
+
+    @property
+    def ankle_ratio(self) -> float:
+        """The child's stance-ankle peak over its normative peak [-]."""
+        return self.ankle_peak / self.ankle_normative_peak
+
+    @property
+    def ankle_shortfall(self) -> float:
+        """What the child's ankle would have to carry beyond ``child_capacity`` × its
+        normative peak [N·m] (0 when no capacity is set)."""
+        if self.child_capacity is None:
+            return 0.0
+        return max(self.ankle_peak - self.child_capacity * self.ankle_normative_peak, 0.0)
 
     @property
     def child_ratio(self) -> np.ndarray:
@@ -193,10 +222,10 @@ class Assistance:
 
     @property
     def met(self) -> bool:
-        """The exoskeleton and the child together supply the gait's torques: no shortfall and
-        every joint within the motors' speed (the exoskeleton's share is within its torque,
-        power and continuous limits by construction)."""
-        return self.within_speed and not np.any(self.shortfall > 0)
+        """The exoskeleton and the child together supply the gait's torques: no shortfall (the
+        child's ankle's included) and every joint within the motors' speed (the exoskeleton's
+        share is within its torque, power and continuous limits by construction)."""
+        return self.within_speed and not np.any(self.shortfall > 0) and self.ankle_shortfall == 0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready figures (SI units)."""
@@ -218,6 +247,10 @@ class Assistance:
             **{name: getattr(self, name).tolist() for name in arrays},
             "child_ratio": self.child_ratio.tolist(),
             "shortfall": self.shortfall.tolist(),
+            "ankle_peak": self.ankle_peak,
+            "ankle_normative_peak": self.ankle_normative_peak,
+            "ankle_ratio": self.ankle_ratio,
+            "ankle_shortfall": self.ankle_shortfall,
             "within_speed": self.within_speed,
             "met": self.met,
         }
@@ -261,6 +294,8 @@ def assistance(
         child_peak=np.max(np.abs(share["child"]), axis=0),
         normative_peak=normative_peaks(speed) * float(mass),
         joint_speed_peak=np.max(np.abs(omega), axis=0),
+        ankle_peak=float(np.max(np.abs(ankle_moments(gait.model, gait.q, gait.stance_force)))),
+        ankle_normative_peak=normative_ankle_peak(speed) * float(mass),
     )
 
 

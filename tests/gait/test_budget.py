@@ -10,6 +10,7 @@ from importlib.resources import files
 import numpy as np
 import pytest
 
+from pedexo.dynamics import ankle_moments
 from pedexo.errors import InvalidInputError, OutOfRangeError
 from pedexo.gait.budget import (
     MotorBudget,
@@ -91,7 +92,14 @@ def test_the_fraction_and_the_childs_capacity(gait):
     np.testing.assert_allclose(short.shortfall, short.child_peak)
     assert not short.met and short.to_dict()["shortfall"][0] == pytest.approx(short.child_peak[0])
     capable = assistance(gait, child_capacity=1.0)
-    assert capable.met
+    assert not np.any(capable.shortfall)
+    # but the rigid foot asks more of the child's ankle than a typical child's push-off
+    # (pedexo.dynamics.ankle_moments; Schwartz's stance peak 1.2261 N m/kg x 31.6 kg):
+    # the exoskeleton drives no ankle, so that child is short there
+    ankle = np.abs(ankle_moments(gait.model, gait.q, gait.stance_force)).max()
+    assert capable.ankle_peak == ankle and capable.ankle_normative_peak == 1.2261 * 31.6
+    assert capable.ankle_shortfall == pytest.approx(ankle - 1.2261 * 31.6) and not capable.met
+    assert assistance(gait, child_capacity=1.5).met and short.ankle_shortfall == ankle
     for bad, name in (
         ({"fraction": 1.5}, "fraction = 1.5"),
         ({"child_capacity": -1.0}, "child_capacity = -1"),
