@@ -113,6 +113,7 @@ def walk_figures(
         "rms_reference": metrics.get("rms_reference", {}).get("deg"),
         "rms_optimized": metrics.get("rms_optimized", {}).get("deg"),
         "torques": sim.torque_summary(),
+        "ankle_peak": float(np.max(sim.ankle_moments())) if len(sim.t) else math.nan,
         "spectral_radius": stability.spectral_radius if stability is not None else None,
         "stable": stability.stable if stability is not None else None,
         "normative": _normative_figures(compare_to_normative(gait)),
@@ -129,6 +130,7 @@ def walk_figures(
             "length": float(np.mean(mujoco.step_lengths[-last:])) if last else math.nan,
             "rigid_period": float(np.mean(periods[-last:])) if last else math.nan,
             "rigid_length": float(np.mean(sim.step_lengths[-last:])) if last else math.nan,
+            "ankle_peak": float(np.max(mujoco.ankle_moments())) if len(mujoco.t) else math.nan,
         }
     return out
 
@@ -281,6 +283,14 @@ def _section6_rows(
         )
     rows.append(
         row(
+            "peak plantarflexor moment, the child's stance ankle in the walk (N m)",
+            "ankle_peak",
+            None,
+            "the rigid foot's; Simulation.ankle_moments()",
+        )
+    )
+    rows.append(
+        row(
             "peak moment / normative, the child's stance ankle",
             lambda f: f["normative"]["ankle_moment_ratio"],
             None,
@@ -315,6 +325,14 @@ def _section6_rows(
             )
         )
         rows.append(row("MuJoCo step length / rigid", lambda f: _ratio(f, "length")))
+        rows.append(
+            row(
+                "MuJoCo peak plantarflexor moment, the child's stance ankle (N m)",
+                lambda f: f["mujoco"]["ankle_peak"] if f.get("mujoco") else None,
+                None,
+                "from MuJoCo's contact wrench about the ankle; landings included",
+            )
+        )
     return rows
 
 

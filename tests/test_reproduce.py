@@ -99,6 +99,9 @@ def test_paper_mode_is_reported_honestly(run):
     assert max(comparison.row("moment", j).peak_ratio for j in joints) <= 1.5
     row = next(line for line in result.table.splitlines() if line.startswith("contact-valid"))
     assert row.split()[1:3] == ["NO", "yes"]
+    # the child's ankle, in the MuJoCo walk as MuJoCo measures it (the summary's figures)
+    mujoco = result.summary["default"]["figures"]["mujoco"]
+    assert mujoco["ankle_peak"] == pytest.approx(default.mujoco.stance_ankle_moment.max())
 
 
 def test_paper_mode_from_the_worker_process_is_this_process_result(run):
