@@ -24,11 +24,13 @@ origin (rolling on its sole, or its heel or toe edge beyond it; :mod:`pedexo.dyn
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-import pinocchio as pin
 
 from ..fitting.config import child_config
 from .biped import BipedModel
+from .rocker import sole_offset
 
 __all__ = ["ankle_in_foot", "ankle_moments", "knee_to_ankle"]
 
@@ -53,21 +55,22 @@ def ankle_in_foot(model: BipedModel) -> tuple[float, float]:
 def ankle_moments(model: BipedModel, q: np.ndarray, force: np.ndarray) -> np.ndarray:
     """M_a (n,) [N·m] of the stance foot's ankle (see the module) at pinned configurations
     q (n, 5) [rad] under the ground's force on the stance foot ``force`` (n, 2) (x, z) [N]
-    (:attr:`pedexo.Gait.stance_force`); plantarflexor positive."""
+    (:attr:`pedexo.Gait.stance_force`); plantarflexor positive.
+
+    From the arc's centre C, which the foot turns about with the shank's pitch φ: the ankle
+    is A − C = R_y(φ) a (a: :func:`ankle_in_foot`), the contact P − C = (R e, 0) − o(φ) with
+    e = clip(φ, φ_h, φ_t) and o the offset of :func:`~pedexo.dynamics.rocker.sole_offset`."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     force = np.atleast_2d(np.asarray(force, dtype=float))
-    data = model.model.createData()
     x, z = ankle_in_foot(model)
-    ankle_in_frame = np.array([x, 0.0, z])
-    heel, toe = model.sole_pitch_range
-    config = np.empty(model.model.nq)
-    out = np.empty(len(q))
-    for k, (qk, (fx, fz)) in enumerate(zip(q, force)):
-        config[model.pin_index] = model.extended(qk)
-        pin.forwardKinematics(model.model, data, config)
-        frame = pin.updateFramePlacement(model.model, data, model.stance_foot_frame)
-        ankle = frame.act(ankle_in_frame)
-        phi = float(model.stance_pitch_gradient @ qk)
-        contact_x = model.foot_radius * min(max(phi, heel), toe)  # ground origin at 0
-        out[k] = (contact_x - ankle[0]) * fz + ankle[2] * fx
+    radius, sole = float(model.foot_radius), model.sole_pitch_range
+    pitches = (q @ model.stance_pitch_gradient).tolist()
+    out = np.empty(len(pitches))
+    for k, (phi, (fx, fz)) in enumerate(zip(pitches, force.tolist())):
+        (ox, oz), _, _ = sole_offset(phi, radius, sole)
+        c, s = math.cos(phi), math.sin(phi)
+        edge = min(max(phi, sole[0]), sole[1])
+        rx = radius * edge - ox - (x * c + z * s)  # (P − A)_x
+        rz = -oz - (-x * s + z * c)  # (P − A)_z
+        out[k] = rx * fz - rz * fx
     return out
