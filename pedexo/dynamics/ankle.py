@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from ..fitting.config import child_config
+from ..fitting import knee_to_ankle_ratio
 from .biped import BipedModel
 from .rocker import sole_offset
 
@@ -40,8 +40,7 @@ def knee_to_ankle(model: BipedModel) -> float:
     (knee to floor, from the URDF's foot frame: R above the sole and on the shank's tip)."""
     frame = model.model.frames[model.stance_foot_frame]
     shank = float(model.foot_radius) - float(frame.placement.translation[2])
-    cfg = child_config()
-    return cfg["knee_to_ankle_fraction"] / cfg["segments"]["shank"]["length_fraction"] * shank
+    return knee_to_ankle_ratio() * shank
 
 
 def ankle_in_foot(model: BipedModel) -> tuple[float, float]:

@@ -7,7 +7,7 @@ Data flow: :class:`Child` → :func:`fit_exoskeleton` → :class:`FrameFit` →
 
 from __future__ import annotations
 
-from .child import Child
+from .child import Child, knee_to_ankle_ratio
 from .exoskeleton import (
     Actuator,
     FrameFit,
@@ -35,6 +35,7 @@ __all__ = [
     "combined_links",
     "exoskeleton_components",
     "fit_exoskeleton",
+    "knee_to_ankle_ratio",
     "thigh_subassembly",
     "xacro_args",
 ]

@@ -9,7 +9,7 @@ from ..errors import OutOfRangeError, as_float
 from .config import child_config
 from .rigid_body import RigidPart
 
-__all__ = ["Child"]
+__all__ = ["Child", "knee_to_ankle_ratio"]
 
 _Range = tuple[float, float]  # (low, high) of the config's ranges
 
@@ -25,6 +25,13 @@ def _census_at(age: float, key: str) -> float:
     i = 0 if age <= ages[1] else 1
     weight = (age - ages[i]) / (ages[i + 1] - ages[i])
     return values[i] + (values[i + 1] - values[i]) * weight
+
+
+def knee_to_ankle_ratio() -> float:
+    """Knee to ankle (lateral malleolus) over knee to floor [-]: Winter's heights
+    (``knee_to_ankle_fraction`` / the shank's ``length_fraction``, 0.246 / 0.285 H)."""
+    cfg = child_config()
+    return cfg["knee_to_ankle_fraction"] / cfg["segments"]["shank"]["length_fraction"]
 
 
 @dataclass(frozen=True)
@@ -138,9 +145,7 @@ class Child:
     @property
     def knee_to_ankle(self) -> float:
         """Knee to ankle (lateral malleolus) length [m], the length the exoskeleton shank spans."""
-        cfg = child_config()
-        ratio = cfg["knee_to_ankle_fraction"] / cfg["segments"]["shank"]["length_fraction"]
-        return ratio * self.shank_length
+        return knee_to_ankle_ratio() * cast(float, self.shank_length)
 
     def to_dict(self) -> dict[str, object]:
         """The child's defining values, JSON-ready (stored in result files)."""
