@@ -55,12 +55,13 @@ def plot_library(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
     fell = [r for r in good if r.get("mujoco_outcome") not in (None, "completed")]
     fig = Figure(figsize=(15, 8.5), layout="constrained")
     axes = fig.subplots(2, 3, sharex=True).ravel()
+    bands = {speed: _bands(speed) for speed in speeds}  # every quantity's, once per group
     for ax, q in zip(axes, QUANTITIES):
         for speed in speeds:
-            ages, bands = _bands(speed)
+            ages, band = bands[speed][0], bands[speed][1][q]
             c = colour[speed]
-            ax.fill_between(ages, bands[q][:, 1], bands[q][:, 2], color=c, alpha=0.12, lw=0)
-            ax.plot(ages, bands[q][:, 0], color=c, lw=0.8, ls="--")
+            ax.fill_between(ages, band[:, 1], band[:, 2], color=c, alpha=0.12, lw=0)
+            ax.plot(ages, band[:, 0], color=c, lw=0.8, ls="--")
         for (speed, name, census), group in groups.items():
             c, age = colour[speed], [r["age"] for r in group]
             ax.plot(age, [r[q] for r in group], marker[name], color=c, mfc=c if census else "none")
