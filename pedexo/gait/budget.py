@@ -81,15 +81,24 @@ def normative_moments(speed: str = "Free") -> dict[str, dict[str, float]]:
     the file, see :func:`~pedexo.gait.schwartz.schwartz_curve`)."""
     out: dict[str, dict[str, float]] = {}
     for joint, variable in _MOMENTS.items():
-        curve = schwartz_curve("joint_moments.csv", variable, speed)
-        data = np.column_stack([curve.cycle, curve.mean])
-        for half, keep in (("stance", data[:, 0] <= 0.5), ("swing", data[:, 0] >= 0.5)):
-            c, m = data[keep, 0], data[keep, 1]
-            out[f"{half}_{joint}"] = {
-                "peak": float(np.max(np.abs(m))),
-                "rms": float(np.sqrt(trapezoid(m**2, c) / (c[-1] - c[0]))),
-            }
+        for half, figures in _half_cycles(variable, speed).items():
+            out[f"{half}_{joint}"] = figures
     return {k: out[k] for k in ACTUATED}
+
+
+def _half_cycles(variable: str, speed: str) -> dict[str, dict[str, float]]:
+    """``{"stance": {"peak", "rms"}, "swing": ...}`` [N·m/kg] of one of Schwartz's moments over
+    the cycle's halves [0, 0.5] and [0.5, 1]."""
+    curve = schwartz_curve("joint_moments.csv", variable, speed)
+    data = np.column_stack([curve.cycle, curve.mean])
+    out = {}
+    for half, keep in (("stance", data[:, 0] <= 0.5), ("swing", data[:, 0] >= 0.5)):
+        c, m = data[keep, 0], data[keep, 1]
+        out[half] = {
+            "peak": float(np.max(np.abs(m))),
+            "rms": float(np.sqrt(trapezoid(m**2, c) / (c[-1] - c[0]))),
+        }
+    return out
 
 
 def normative_peaks(speed: str = "Free") -> np.ndarray:
@@ -102,8 +111,7 @@ def normative_peaks(speed: str = "Free") -> np.ndarray:
 def normative_ankle_peak(speed: str = "Free") -> float:
     """Schwartz's normative peak ankle moment over stance, cycle [0, 0.5] [N·m/kg] (the
     plantarflexor push-off peak, 1.23 N·m/kg at 48 % of the cycle at free speed)."""
-    curve = schwartz_curve("joint_moments.csv", "Ankle Dorsi/Plantarflexion", speed)
-    return float(np.max(np.abs(curve.mean[curve.cycle <= 0.5])))
+    return _half_cycles("Ankle Dorsi/Plantarflexion", speed)["stance"]["peak"]
 
 
 def normative_torque_weights(speed: str = "Free") -> tuple[float, float, float, float]:
